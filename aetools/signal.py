@@ -1,0 +1,65 @@
+"""The :class:`Signal` type: a uniformly sampled time series and where it came from."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Signal:
+    """A uniformly sampled signal.
+
+    Parameters
+    ----------
+    values
+        1-D array of samples. Its dtype is kept as loaded (a memory-mapped ``int16`` WAV stays
+        ``int16``); analysis functions convert chunk by chunk where they need floats.
+    dt
+        Sampling interval, in the signal's time unit (seconds for WAV, the file's unit for a CSV
+        time column, 1.0 "sample" when neither a time column nor ``fs`` is given).
+    t0
+        Time of the first sample.
+    source
+        Provenance: ``path``, ``format``, ``column`` / ``channel``, ``time_column``,
+        ``dropped`` (non-finite samples dropped by policy), and anything a loader adds.
+    """
+
+    values: np.ndarray
+    dt: float = 1.0
+    t0: float = 0.0
+    source: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        """Number of samples."""
+        return int(self.values.shape[0])
+
+    @property
+    def fs(self) -> float:
+        """Sampling rate, ``1 / dt``."""
+        return 1.0 / self.dt
+
+    @property
+    def duration(self) -> float:
+        """Time spanned from the first to the last sample."""
+        return (self.n - 1) * self.dt
+
+    def times(self, start: int = 0, stop: int | None = None) -> np.ndarray:
+        """Time stamps of samples ``start:stop`` (computed, not stored)."""
+        stop = self.n if stop is None else stop
+        return self.t0 + self.dt * np.arange(start, stop, dtype=np.float64)
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready description (no sample values)."""
+        return {
+            "n_samples": self.n,
+            "dt": float(self.dt),
+            "fs": float(self.fs),
+            "t0": float(self.t0),
+            "duration": float(self.duration),
+            "dtype": str(self.values.dtype),
+            "source": {k: v for k, v in self.source.items()},
+        }
