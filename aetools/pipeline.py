@@ -1,0 +1,217 @@
+"""The analysis pipeline behind ``aetools analyze``: load, events, distributions, then the
+optional stages (exponents and scaling relations, Lyapunov exponent, AE type).
+
+Each stage is a function ``stage(result, opts) -> None`` that fills its field of the
+:class:`~aetools.result.AnalysisResult`; a stage that cannot run (too few events, a missing
+second stage) records the reason in ``result.skipped`` instead of failing the analysis.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from collections.abc import Callable
+from typing import Any, Literal
+
+import numpy as np
+
+from aetools.distributions import conditional_mean_duration, log_binned_distribution
+from aetools.errors import AEToolsError, ParameterError
+from aetools.events import extract_events
+from aetools.result import AnalysisResult
+from aetools.signal import Signal
+
+log = logging.getLogger(__name__)
+
+#: The Lyapunov and classification stages work on at most this many leading samples, as float64,
+#: so that a 1e8-sample recording never needs a float64 copy of the whole file.
+DEFAULT_LLE_MAX_SAMPLES = 20_000
+DEFAULT_CLASSIFY_MAX_SAMPLES = 2_000_000
+
+#: Fewest events for which power-law fits are attempted.
+MIN_EVENTS_FOR_FITS = 50
+
+
+def _stage_exponents(result: AnalysisResult, opts: dict[str, Any]) -> None:
+    from aetools.fits import fit_event_exponents
+
+    if result.n_events < MIN_EVENTS_FOR_FITS:
+        result.skipped["exponents"] = (
+            f"only {result.n_events} events (at least {MIN_EVENTS_FOR_FITS} needed for fits)"
+        )
+        return
+    ev = result.events
+    result.exponents = fit_event_exponents(
+        ev["size"].to_numpy(),
+        ev["n_samples"].to_numpy(),
+        unit=result.signal.dt,
+        seed=opts["seed"],
+        n_boot=opts["n_boot"],
+        progress=opts["progress"],
+    )
+
+
+def _leading_float(signal: Signal, max_samples: int) -> np.ndarray:
+    return np.asarray(signal.values[: min(signal.n, max_samples)], dtype=np.float64)
+
+
+def _stage_lyapunov(result: AnalysisResult, opts: dict[str, Any]) -> None:
+    from aetools.lyapunov import largest_lyapunov_exponent
+
+    x = _leading_float(result.signal, opts["lle_max_samples"])
+    result.lyapunov = largest_lyapunov_exponent(x, dt=result.signal.dt, seed=opts["seed"])
+
+
+def _stage_classification(result: AnalysisResult, opts: dict[str, Any]) -> None:
+    from aetools.classify import classify_signal
+
+    n = min(result.signal.n, opts["classify_max_samples"])
+    x = _leading_float(result.signal, n)
+    ev = result.events
+    if n < result.signal.n:
+        ev = ev[ev["i_min"] < n]
+    lle = getattr(result.lyapunov, "lle", None)
+    if result.simulation and result.simulation.get("lle") is not None:
+        lle = float(result.simulation["lle"])
+    result.classification = classify_signal(x, dt=result.signal.dt, events=ev, lle=lle)
+
+
+#: Optional stages in the order they run: (name, option that switches it, function).
+STAGES: list[tuple[str, str, Callable[[AnalysisResult, dict[str, Any]], None]]] = [
+    ("exponents", "fits", _stage_exponents),
+    ("lyapunov", "lyapunov", _stage_lyapunov),
+    ("classification", "classify", _stage_classification),
+]
+
+
+def analyze(
+    source: str | os.PathLike[str] | np.ndarray | Signal,
+    *,
+    column: str | int | None = None,
+    time_column: str | int | None = None,
+    fs: float | None = None,
+    channel: int = 0,
+    delimiter: str | None = None,
+    nan_policy: Literal["raise", "drop", "interpolate"] = "raise",
+    min_drop: float = 0.0,
+    bins_per_decade: int = 10,
+    fits: bool = True,
+    lyapunov: bool = True,
+    classify: bool = True,
+    seed: int = 0,
+    n_boot: int = 200,
+    lle_max_samples: int = DEFAULT_LLE_MAX_SAMPLES,
+    classify_max_samples: int = DEFAULT_CLASSIFY_MAX_SAMPLES,
+    progress: bool = False,
+) -> AnalysisResult:
+    """Analyse a recorded or simulated AE signal, as ``aetools analyze`` does.
+
+    Parameters
+    ----------
+    source
+        A path (CSV, WAV, NPY, or the simulator's NPZ), an array of samples, or a
+        :class:`~aetools.signal.Signal`. Loading options (``column``, ``time_column``, ``fs``,
+        ``channel``, ``delimiter``, ``nan_policy``) are those of :func:`aetools.io.load_signal`.
+    min_drop
+        Minimum drop (hysteresis) of :func:`aetools.events.extract_events`: wiggles smaller
+        than this do not end or make events. 0 keeps every max-to-min drop (the paper's rule).
+    bins_per_decade
+        Resolution of the logarithmic bins of D(dR), D(T) and <T>_c.
+    fits, lyapunov, classify
+        Switch the optional stages on or off.
+    seed
+        Seed of every random choice (bootstrap resamples); the same seed gives the same result.
+    n_boot
+        Bootstrap resamples for confidence intervals of the exponents.
+    lle_max_samples, classify_max_samples
+        The Lyapunov and classification stages use at most this many leading samples.
+    progress
+        Show progress bars for long stages.
+
+    Returns
+    -------
+    AnalysisResult
+        With ``to_dict()`` giving the JSON document (``docs/json-schema.md``).
+    """
+    from aetools.io import load_signal
+
+    if min_drop < 0 or not np.isfinite(min_drop):
+        raise ParameterError(f"min_drop must be a finite number >= 0, got {min_drop}")
+    if bins_per_decade < 1:
+        raise ParameterError(f"bins_per_decade must be >= 1, got {bins_per_decade}")
+    timings: dict[str, float] = {}
+    t = time.perf_counter()
+    if isinstance(source, Signal):
+        signal = source
+    else:
+        signal = load_signal(
+            source,
+            column=column,
+            time_column=time_column,
+            fs=fs,
+            channel=channel,
+            delimiter=delimiter,
+            nan_policy=nan_policy,
+        )
+    timings["load"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    events = extract_events(signal, min_drop=min_drop)
+    timings["events"] = time.perf_counter() - t
+    log.info("%d events in %d samples", len(events), signal.n)
+
+    t = time.perf_counter()
+    sizes = events["size"].to_numpy()
+    n_samples = events["n_samples"].to_numpy()
+    size_dist = log_binned_distribution(sizes, bins_per_decade=bins_per_decade, quantity="size")
+    dur_dist = log_binned_distribution(
+        n_samples,
+        bins_per_decade=bins_per_decade,
+        discrete=True,
+        unit=signal.dt,
+        quantity="duration",
+    )
+    cond = conditional_mean_duration(
+        sizes, events["duration"].to_numpy(), bins_per_decade=bins_per_decade
+    )
+    timings["distributions"] = time.perf_counter() - t
+
+    opts = {
+        "min_drop": float(min_drop),
+        "bins_per_decade": int(bins_per_decade),
+        "nan_policy": nan_policy,
+        "seed": int(seed),
+        "n_boot": int(n_boot),
+        "lle_max_samples": int(lle_max_samples),
+        "classify_max_samples": int(classify_max_samples),
+        "fits": bool(fits),
+        "lyapunov": bool(lyapunov),
+        "classify": bool(classify),
+        "progress": bool(progress),
+    }
+    result = AnalysisResult(
+        signal=signal,
+        options={k: v for k, v in opts.items() if k != "progress"},
+        events=events,
+        size_distribution=size_dist,
+        duration_distribution=dur_dist,
+        conditional=cond,
+        simulation=signal.source.get("simulation"),
+        timings=timings,
+    )
+    for name, switch, stage in STAGES:
+        if not opts[switch]:
+            result.skipped[name] = "switched off"
+            continue
+        t = time.perf_counter()
+        try:
+            stage(result, opts)
+        except ImportError as exc:
+            log.warning("stage %s unavailable: %s", name, exc)
+            result.skipped[name] = f"not available in this installation ({exc})"
+        except AEToolsError as exc:
+            log.info("stage %s not run: %s", name, exc)
+            result.skipped[name] = str(exc)
+        timings[name] = time.perf_counter() - t
+    return result

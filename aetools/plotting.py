@@ -1,0 +1,233 @@
+"""Figures of an analysis: signal excerpt, D(dR), D(T), <T>_c with fits, LLE convergence.
+
+Every figure is drawn from the JSON document of :meth:`AnalysisResult.to_dict`, so that
+``aetools analyze --plot`` and ``aetools plot result.json`` draw exactly the same thing.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from aetools._atomic import atomic_path
+from aetools.errors import InputError, InputNotFoundError, ParameterError
+
+log = logging.getLogger(__name__)
+
+FIGURE_SUFFIXES = {".png", ".pdf", ".svg"}
+
+
+def _pyplot():
+    import matplotlib
+
+    if os.environ.get("MPLBACKEND") is None:
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _check_suffix(out: Path) -> None:
+    if out.suffix.lower() not in FIGURE_SUFFIXES:
+        raise ParameterError(
+            f"{out}: figure format must be one of {sorted(FIGURE_SUFFIXES)}, got {out.suffix!r}"
+        )
+
+
+def _save(fig: Any, out: Path) -> None:
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, dpi=130, bbox_inches="tight", format=out.suffix.lower().lstrip("."))
+
+
+def _draw_signal(ax: Any, d: dict[str, Any]) -> None:
+    ex = d["signal_excerpt"]
+    v = np.asarray(ex["values"], dtype=float)
+    t = ex["t0"] + ex["dt"] * np.arange(v.size)
+    ax.plot(t, v, lw=0.6, color="k")
+    unit = "samples" if d["signal"]["source"].get("time_unit") == "samples" else "s"
+    n = d["signal"]["n_samples"]
+    ax.set_xlabel(f"t ({unit})")
+    ax.set_ylabel("R")
+    ax.set_title(f"signal (first {v.size} of {n} samples)", fontsize=9)
+
+
+def _draw_distribution(ax: Any, dist: dict[str, Any], label: str, fit: dict | None) -> None:
+    c = np.asarray(dist["centers"], dtype=float)
+    dens = np.asarray(dist["density"], dtype=float)
+    ok = np.isfinite(dens) & (dens > 0)
+    ax.loglog(c[ok], dens[ok], "o", ms=4, mfc="none", color="C0", label="data (density)")
+    if fit:
+        curve = fit.get("curve")
+        if curve:
+            ax.loglog(curve["x"], curve["density"], "-", color="C3", lw=1.2, label=fit["label"])
+        for xc in fit.get("crossovers") or []:
+            if xc is not None:
+                ax.axvline(xc, color="C3", ls=":", lw=1)
+        rng = fit.get("range")
+        if rng:
+            ax.axvspan(rng[0], rng[1], color="C3", alpha=0.06, lw=0)
+    ax.set_xlabel(label)
+    ax.set_ylabel(f"D({label}) = counts / bin width")
+    ax.legend(fontsize=7, loc="lower left")
+
+
+def _draw_conditional(ax: Any, cond: dict[str, Any], xline: dict | None, unit: str) -> None:
+    c = np.asarray(cond["centers"], dtype=float)
+    m = np.asarray(cond["mean_duration"], dtype=float)
+    se = np.asarray(cond["stderr"], dtype=float)
+    ok = np.isfinite(m) & (m > 0)
+    ax.errorbar(
+        m[ok],
+        c[ok],
+        xerr=np.nan_to_num(se[ok]),
+        fmt="s",
+        ms=3,
+        mfc="none",
+        color="C0",
+        label="data",
+    )
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    if xline:
+        tt = np.geomspace(max(m[ok].min(), 1e-300), m[ok].max(), 50) if ok.any() else None
+        if tt is not None:
+            ax.plot(tt, xline["C"] * tt ** xline["x"], "-", color="C3", label=xline["label"])
+    ax.set_xlabel(f"<T>_c ({unit})")
+    ax.set_ylabel("dR")
+    ax.legend(fontsize=7, loc="upper left")
+
+
+def _draw_lle(ax: Any, ly: dict[str, Any]) -> None:
+    curve = ly.get("divergence") or {}
+    k = np.asarray(curve.get("k", []), dtype=float)
+    y = np.asarray(curve.get("mean_log_distance", []), dtype=float)
+    if k.size:
+        ax.plot(k, y, ".", ms=3, color="C0", label="<ln d(k)>")
+        fr = ly.get("fit_range")
+        if fr and ly.get("lle_per_sample") is not None:
+            kk = np.arange(fr[0], fr[1] + 1)
+            sel = (k >= fr[0]) & (k <= fr[1])
+            if sel.any():
+                b = np.mean(y[sel] - ly["lle_per_sample"] * k[sel])
+                ax.plot(
+                    kk,
+                    b + ly["lle_per_sample"] * kk,
+                    "-",
+                    color="C3",
+                    label=f"slope -> LLE = {ly['lle']:.3g}",
+                )
+    ax.set_xlabel("k (samples)")
+    ax.set_ylabel("mean log divergence")
+    ax.set_title("LLE (Rosenstein)", fontsize=9)
+    ax.legend(fontsize=7)
+
+
+def plot_analysis_dict(d: dict[str, Any], out: str | os.PathLike[str]) -> Path:
+    """Draw the analysis figure from a JSON document (``AnalysisResult.to_dict()``)."""
+    out = Path(out)
+    _check_suffix(out)
+    plt = _pyplot()
+    ex = d.get("exponents") or {}
+    plot_data = ex.get("plot") or {}
+    ly = d.get("lyapunov")
+    n_panels = 5 if ly else 4
+    fig = plt.figure(figsize=(11, 7.5))
+    gs = fig.add_gridspec(2, 6)
+    ax_sig = fig.add_subplot(gs[0, :])
+    width = 6 // (n_panels - 1)
+    axes = [fig.add_subplot(gs[1, i * width : (i + 1) * width]) for i in range(n_panels - 1)]
+    _draw_signal(ax_sig, d)
+    unit = "samples" if d["signal"]["source"].get("time_unit") == "samples" else "s"
+    if d["events"]["count"]:
+        _draw_distribution(axes[0], d["size_distribution"], "dR", plot_data.get("size"))
+        _draw_distribution(axes[1], d["duration_distribution"], "T", plot_data.get("duration"))
+        _draw_conditional(axes[2], d["conditional_mean_duration"], plot_data.get("x"), unit)
+    else:
+        for ax in axes[:3]:
+            ax.text(0.5, 0.5, "no events", ha="center", transform=ax.transAxes)
+    if ly:
+        _draw_lle(axes[3], ly)
+    title = Path(str(d["signal"]["source"].get("path", "array"))).name
+    cls = d.get("classification")
+    if cls:
+        title += f"  -  AE type {cls.get('type')} (confidence {cls.get('confidence', 0):.2f})"
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    _save(fig, out)
+    plt.close(fig)
+    return out
+
+
+def plot_analysis(result: Any, out: str | os.PathLike[str]) -> Path:
+    """Draw the analysis figure of an :class:`~aetools.result.AnalysisResult`."""
+    return plot_analysis_dict(result.to_dict(), out)
+
+
+def plot_simulation_npz(path: str | os.PathLike[str], out: str | os.PathLike[str]) -> Path:
+    """R_AE against time and, when the file holds it, the space-time plot of v(r, t)."""
+    out = Path(out)
+    _check_suffix(out)
+    plt = _pyplot()
+    with np.load(path, allow_pickle=False) as z:
+        r = np.asarray(z["R_AE"], dtype=float)
+        dt = float(z["dt"])
+        t0 = float(z["t0"]) if "t0" in z else 0.0
+        v_field = np.asarray(z["v_field"]) if "v_field" in z else None
+        v_dt = float(z["v_field_dt"]) if "v_field_dt" in z else None
+    t = t0 + dt * np.arange(r.size)
+    n_rows = 2 if v_field is not None else 1
+    fig, axes = plt.subplots(n_rows, 1, figsize=(10, 3.2 * n_rows), squeeze=False)
+    axes[0, 0].plot(t, r, lw=0.5, color="k")
+    axes[0, 0].set_xlabel("t")
+    axes[0, 0].set_ylabel("R_AE")
+    if v_field is not None:
+        ax = axes[1, 0]
+        tdt = v_dt if v_dt is not None else dt * max(1, r.size // max(v_field.shape[0], 1))
+        im = ax.imshow(
+            np.log10(np.maximum(v_field.T, 1e-6)),
+            aspect="auto",
+            origin="lower",
+            extent=(t0, t0 + tdt * v_field.shape[0], 0, v_field.shape[1]),
+            cmap="viridis",
+        )
+        ax.set_xlabel("t")
+        ax.set_ylabel("site r")
+        fig.colorbar(im, ax=ax, label="log10 v(r, t)")
+    fig.tight_layout()
+    _save(fig, out)
+    plt.close(fig)
+    return out
+
+
+def plot_file(path: str | os.PathLike[str], out: str | os.PathLike[str]) -> list[Path]:
+    """Draw the figures of an analysis JSON or a simulator NPZ; returns the paths written.
+
+    A ``.png`` target also gets a ``.pdf`` twin (and vice versa is not done: PDF only).
+    """
+    path, out = Path(path), Path(out)
+    if not path.is_file():
+        raise InputNotFoundError("no such file", path=path)
+    if path.suffix.lower() == ".npz":
+        written = [plot_simulation_npz(path, out)]
+    elif path.suffix.lower() == ".json":
+        try:
+            d = json.loads(path.read_text())
+        except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise InputError(f"not an analysis JSON ({exc})", path=path) from None
+        if not isinstance(d, dict) or d.get("schema") != "aetools.analysis":
+            raise InputError("not an aetools analysis JSON (no 'schema' key)", path=path)
+        written = [plot_analysis_dict(d, out)]
+    else:
+        raise InputError("expected an analysis .json or a simulator .npz", path=path)
+    if out.suffix.lower() == ".png":
+        pdf = out.with_suffix(".pdf")
+        if path.suffix.lower() == ".npz":
+            written.append(plot_simulation_npz(path, pdf))
+        else:
+            written.append(plot_analysis_dict(d, pdf))
+    return written

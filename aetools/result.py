@@ -1,0 +1,142 @@
+"""The analysis result: one object that every pipeline stage extends.
+
+:func:`aetools.analyze` fills the core fields (signal, events, distributions, conditional mean
+duration); later stages (exponents and scaling relations, Lyapunov exponent, AE type) fill
+their own optional fields. A stage that did not run leaves ``None`` and records why in
+``skipped``. ``to_dict`` gives the JSON document described in ``docs/json-schema.md``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from aetools.signal import Signal
+
+SCHEMA_NAME = "aetools.analysis"
+#: Bumped on any change of the JSON layout: major for removed/renamed keys, minor for additions.
+SCHEMA_VERSION = "1.0"
+
+#: Samples of the signal kept in the JSON so that ``aetools plot`` can redraw the excerpt.
+EXCERPT_SAMPLES = 4000
+
+
+def to_jsonable(obj: Any) -> Any:
+    """Convert numpy scalars/arrays, dataclass-like objects and NaN to plain JSON types."""
+    if obj is None or isinstance(obj, (bool, str)):
+        return obj
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        f = float(obj)
+        return f if np.isfinite(f) else None
+    if isinstance(obj, np.ndarray):
+        return [to_jsonable(v) for v in obj.tolist()]
+    if isinstance(obj, dict):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v) for v in obj]
+    if hasattr(obj, "to_dict"):
+        return to_jsonable(obj.to_dict())
+    return str(obj)
+
+
+def _range_stats(x: np.ndarray) -> dict[str, float | None]:
+    if x.size == 0:
+        return {"min": None, "max": None, "median": None, "mean": None}
+    return {
+        "min": float(np.min(x)),
+        "max": float(np.max(x)),
+        "median": float(np.median(x)),
+        "mean": float(np.mean(x)),
+    }
+
+
+@dataclass
+class AnalysisResult:
+    """Everything ``aetools analyze`` computes for one signal.
+
+    Attributes
+    ----------
+    signal
+        The analysed :class:`~aetools.signal.Signal` (values are not serialised, only an excerpt).
+    options
+        The options the analysis ran with (min_drop, bins per decade, seed, ...).
+    events
+        The max-to-min event table of :func:`aetools.events.extract_events`.
+    size_distribution, duration_distribution
+        Log-binned raw counts and unnormalised densities D(dR), D(T).
+    conditional
+        The conditional mean duration <T>_c over logarithmic size bins.
+    exponents
+        Power-law fits, crossovers, x and scaling-relation verdicts (``aetools.fits``).
+    lyapunov
+        Largest Lyapunov exponent of the time series (``aetools.lyapunov``).
+    classification
+        AE signal type I-V (``aetools.classify``).
+    simulation
+        Metadata when the signal came from the simulator (scene, the equations' LLE).
+    skipped
+        Stage name -> reason, for every optional stage that did not run.
+    """
+
+    signal: Signal
+    options: dict[str, Any]
+    events: pd.DataFrame
+    size_distribution: Any
+    duration_distribution: Any
+    conditional: Any
+    exponents: Any | None = None
+    lyapunov: Any | None = None
+    classification: Any | None = None
+    simulation: dict[str, Any] | None = None
+    skipped: dict[str, str] = field(default_factory=dict)
+    timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def n_events(self) -> int:
+        return int(len(self.events))
+
+    def event_summary(self) -> dict[str, Any]:
+        ev = self.events
+        return {
+            "count": self.n_events,
+            "size": _range_stats(ev["size"].to_numpy()),
+            "duration": _range_stats(ev["duration"].to_numpy()),
+            "n_samples": _range_stats(ev["n_samples"].to_numpy().astype(np.float64)),
+        }
+
+    def excerpt(self, n: int = EXCERPT_SAMPLES) -> dict[str, Any]:
+        """The first ``n`` samples (as float64), for plotting without the source file."""
+        m = min(n, self.signal.n)
+        return {
+            "t0": float(self.signal.t0),
+            "dt": float(self.signal.dt),
+            "values": np.asarray(self.signal.values[:m], dtype=np.float64),
+        }
+
+    def to_dict(self) -> dict[str, Any]:
+        from aetools import __version__
+
+        d = {
+            "schema": SCHEMA_NAME,
+            "schema_version": SCHEMA_VERSION,
+            "aetools_version": __version__,
+            "signal": self.signal.summary(),
+            "options": dict(self.options),
+            "events": self.event_summary(),
+            "size_distribution": self.size_distribution,
+            "duration_distribution": self.duration_distribution,
+            "conditional_mean_duration": self.conditional,
+            "exponents": self.exponents,
+            "lyapunov": self.lyapunov,
+            "classification": self.classification,
+            "simulation": self.simulation,
+            "skipped": dict(self.skipped),
+            "timings_s": dict(self.timings),
+            "signal_excerpt": self.excerpt(),
+        }
+        return to_jsonable(d)
