@@ -90,8 +90,9 @@ def format_summary(result: AnalysisResult, *, tables: bool = True) -> str:
     if result.lyapunov is not None:
         ly = result.lyapunov
         lines.append("")
+        per = "s" if unit == "s" else "sample"
         text = (
-            f"  LLE (time series, Rosenstein): {_g(ly.lle)} per {unit[:-1] if unit == 's' else unit}"
+            f"  LLE (time series, Rosenstein): {_g(ly.lle)} per {per}"
             f" (m = {ly.emb_dim}, lag = {ly.lag})"
         )
         if getattr(ly, "warning", None):
