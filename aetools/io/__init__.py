@@ -1,0 +1,170 @@
+"""Loading recorded signals: CSV/TSV/whitespace text, WAV, NPY/NPZ, or an array.
+
+:func:`load_signal` dispatches on the file extension; :func:`load_csv`, :func:`load_wav` and
+:func:`load_npy` are the readers, and :func:`validate_signal` is the check they all share (use it
+for arrays handed to the pipeline). Formats and policies: ``docs/input.md``.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from aetools.errors import ParameterError, UnsupportedFormatError
+from aetools.io.csv import load_csv
+from aetools.io.npy import load_npy
+from aetools.io.validate import validate_signal
+from aetools.io.wav import load_wav
+from aetools.signal import Signal
+
+__all__ = [
+    "CSV_EXTENSIONS",
+    "SUPPORTED_EXTENSIONS",
+    "load_csv",
+    "load_npy",
+    "load_signal",
+    "load_wav",
+    "validate_signal",
+]
+
+#: Extensions read as delimited text.
+CSV_EXTENSIONS = (".csv", ".txt", ".tsv", ".dat")
+#: Every extension :func:`load_signal` accepts (case-insensitive).
+SUPPORTED_EXTENSIONS = (*CSV_EXTENSIONS, ".wav", ".npy", ".npz")
+
+
+def _array_signal(
+    arr: np.ndarray,
+    *,
+    column: str | int | None,
+    time_column: str | int | None,
+    fs: float | None,
+    channel: int,
+    nan_policy: str,
+) -> Signal:
+    if channel != 0:
+        raise ParameterError("channel applies to WAV files only")
+    if time_column is not None:
+        raise ParameterError("time_column does not apply to an array; pass fs")
+    arr = np.asarray(arr)
+    src: dict = {"path": None, "format": "array"}
+    if arr.ndim == 2:
+        if column is None:
+            if arr.shape[1] != 1:
+                raise ParameterError(
+                    f"2-D array of shape {arr.shape}: choose the column with column=<index>"
+                )
+            column = 0
+        if isinstance(column, str) or not -arr.shape[1] <= column < arr.shape[1]:
+            raise ParameterError(
+                f"column must be an index in 0..{arr.shape[1] - 1} for an array of shape "
+                f"{arr.shape}; got {column!r}"
+            )
+        src["column"] = int(column) % arr.shape[1]
+        arr = arr[:, column]
+    elif column is not None:
+        raise ParameterError("column applies to 2-D arrays only")
+    if fs is not None and not (np.isfinite(fs) and fs > 0):
+        raise ParameterError(f"fs must be positive and finite; got {fs}")
+    src["time_unit"] = "s" if fs is not None else "samples"
+    return validate_signal(
+        arr, dt=None if fs is None else 1.0 / fs, nan_policy=nan_policy, source=src
+    )
+
+
+def load_signal(
+    source: str | os.PathLike | np.ndarray,
+    *,
+    column: str | int | None = None,
+    time_column: str | int | None = None,
+    fs: float | None = None,
+    channel: int = 0,
+    delimiter: str | None = None,
+    nan_policy: Literal["raise", "drop", "interpolate"] = "raise",
+) -> Signal:
+    """Load and validate a signal from a file or an array.
+
+    Dispatch: ``.csv .txt .tsv .dat`` -> :func:`load_csv`; ``.wav`` -> :func:`load_wav`;
+    ``.npy .npz`` -> :func:`load_npy`; an ndarray (1-D, or 2-D with ``column`` an index) is
+    validated directly with ``dt = 1 / fs`` (or 1 "sample" without ``fs``).
+
+    Parameters
+    ----------
+    source
+        Path to the file, or an array of samples.
+    column
+        Value column (CSV: name or 0-based index; NPY 2-D / array: index; NPZ: key).
+    time_column
+        Time column (CSV: name or index; NPY 2-D: index; NPZ: key). See :func:`load_csv` for
+        the default.
+    fs
+        Sampling rate when there is no time column and the format has no rate of its own
+        (an error for WAV, whose header has the rate, and together with a time column).
+    channel
+        0-based channel of a multi-channel WAV (must be 0 for other formats).
+    delimiter
+        CSV only: overrides the sniffed delimiter (one character, ``"tab"``, ``"whitespace"``).
+    nan_policy
+        ``"raise"`` (default), ``"drop"`` or ``"interpolate"``: see
+        :func:`~aetools.io.validate.validate_signal`.
+
+    Returns
+    -------
+    Signal
+        ``values`` keep the file's dtype where possible (a WAV or NPY is memory-mapped, not
+        copied); ``source`` records the path, format, column/channel and what the policies did.
+
+    Raises
+    ------
+    aetools.errors.InputError
+        A subclass naming the problem, the file and the row/column (see ``docs/input.md``).
+    aetools.errors.ParameterError
+        Options that contradict each other or do not apply to the format.
+    """
+    if isinstance(source, np.ndarray | list | tuple):
+        return _array_signal(
+            np.asarray(source),
+            column=column,
+            time_column=time_column,
+            fs=fs,
+            channel=channel,
+            nan_policy=nan_policy,
+        )
+    if isinstance(source, Signal):
+        return validate_signal(source, nan_policy=nan_policy)
+    if not isinstance(source, str | os.PathLike):
+        raise ParameterError(f"expected a path or an array, got {type(source).__name__}")
+    p = Path(source)
+    ext = p.suffix.lower()
+    if ext not in SUPPORTED_EXTENSIONS:
+        from aetools.io._path import check_file
+
+        check_file(p)  # a missing file is reported as missing, whatever its name
+        raise UnsupportedFormatError(
+            f"unsupported file type {ext or '(no extension)'!r}; supported: "
+            f"{' '.join(SUPPORTED_EXTENSIONS)}",
+            path=p,
+        )
+    if delimiter is not None and ext not in CSV_EXTENSIONS:
+        raise ParameterError(f"{p}: delimiter applies to text files only")
+    if ext in CSV_EXTENSIONS:
+        if channel != 0:
+            raise ParameterError(f"{p}: channel applies to WAV files only; use column")
+        return load_csv(
+            p,
+            column=column,
+            time_column=time_column,
+            fs=fs,
+            delimiter=delimiter,
+            nan_policy=nan_policy,
+        )
+    if ext == ".wav":
+        if column is not None or time_column is not None:
+            raise ParameterError(f"{p}: a WAV file has channels, not columns; use channel")
+        return load_wav(p, channel=channel, fs=fs, nan_policy=nan_policy)
+    if channel != 0:
+        raise ParameterError(f"{p}: channel applies to WAV files only; use column")
+    return load_npy(p, column=column, time_column=time_column, fs=fs, nan_policy=nan_policy)
