@@ -1,0 +1,643 @@
+"""Largest Lyapunov exponent (LLE) of a recorded time series (Rosenstein et al. 1993).
+
+The peel-front paper ("Dynamical tools") computes the LLE from the equations of motion with two
+nearby trajectories. A recording offers only the scalar series, so this module reconstructs the
+attractor by delay embedding and follows the divergence of nearest neighbours:
+
+1. Delay embedding ``y_i = (x_i, x_{i+lag}, ..., x_{i+(m-1) lag})`` (Takens).
+2. For each reference point ``y_i``, its nearest neighbour ``y_j`` with ``|i - j| > min_tsep``
+   (Theiler window: excludes points on the same stretch of trajectory).
+3. The mean log distance of the pairs after ``k`` steps,
+   ``d(k) = < ln |y_{i+k} - y_{j+k}| >_i``  (Rosenstein et al. 1993, Eq. 10).
+4. ``d(k) ~ d(0) + lambda k dt`` on its linear range: the slope of a least-squares line over
+   that range, divided by ``dt``, is the LLE per unit time.
+
+Unlike ``nolds.lyap_r`` (which builds the full ``N x N`` distance matrix: 512 MB for 8000
+samples), neighbours come from a k-d tree (:class:`scipy.spatial.cKDTree`), so memory is
+``O(N m)`` and time ``O(N log N)`` plus ``O(n_ref m L)`` for the divergence curve.
+
+References
+----------
+M. T. Rosenstein, J. J. Collins, C. J. De Luca, "A practical method for calculating largest
+Lyapunov exponents from small data sets", Physica D 65, 117 (1993).
+M. B. Kennel, R. Brown, H. D. I. Abarbanel, "Determining embedding dimension for phase-space
+reconstruction using a geometrical construction", Phys. Rev. A 45, 3403 (1992).
+J. Theiler, "Spurious dimension from correlation algorithms applied to limited time-series
+data", Phys. Rev. A 34, 2427 (1986).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import warnings
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.spatial import cKDTree
+
+from aetools.errors import ConstantSignalError, NonFiniteError, ParameterError, SignalTooShortError
+
+logger = logging.getLogger(__name__)
+
+__all__ = [
+    "LyapunovResult",
+    "LyapunovWarning",
+    "delay_embedding",
+    "estimate_lag",
+    "estimate_min_tsep",
+    "estimate_emb_dim",
+    "false_nearest_neighbours",
+    "divergence_curve",
+    "find_linear_range",
+    "largest_lyapunov_exponent",
+]
+
+#: Upper bound of the embedding dimension chosen by false nearest neighbours.
+MAX_EMB_DIM = 10
+#: Default cap on the number of reference points followed (a seeded random subset beyond it).
+DEFAULT_MAX_POINTS = 20_000
+#: Reference points used by the false-nearest-neighbour test.
+FNN_POINTS = 5_000
+#: Fraction of false nearest neighbours below which a dimension is accepted.
+FNN_THRESHOLD = 0.01
+#: Minimum rise of the divergence curve (in ln units) for exponential divergence to count.
+MIN_RISE = math.log(4.0)
+
+
+class LyapunovWarning(UserWarning):
+    """The divergence curve does not give a trustworthy exponent (no linear range, no
+    saturation within ``trajectory_len``, too few neighbours)."""
+
+
+@dataclass
+class LyapunovResult:
+    """Result of :func:`largest_lyapunov_exponent`.
+
+    Attributes
+    ----------
+    lle
+        Largest Lyapunov exponent per unit time (``lle_per_sample / dt``); NaN when the
+        divergence curve has no linear range.
+    lle_per_sample
+        Slope of the divergence curve per sample step.
+    emb_dim, lag, min_tsep, trajectory_len
+        Embedding dimension, delay (samples), Theiler window (samples), length of the
+        divergence curve (samples), as used (given or estimated).
+    k, log_divergence
+        The divergence curve: step ``k`` (samples) and mean log distance ``d(k)``.
+    fit_range
+        ``(k_start, k_stop)`` of the linear fit (``k_stop`` exclusive), or None.
+    r2
+        Coefficient of determination of the linear fit.
+    converged
+        True when a linear range was found and the curve saturates within
+        ``trajectory_len`` (or the signal shows no divergence at all: a regular signal, LLE 0).
+    warning
+        Why the result is not trustworthy, or None.
+    n_ref
+        Number of reference points averaged.
+    dt
+        Sampling interval used to convert to per unit time.
+    """
+
+    lle: float
+    lle_per_sample: float
+    emb_dim: int
+    lag: int
+    min_tsep: int
+    trajectory_len: int
+    k: np.ndarray = field(repr=False)
+    log_divergence: np.ndarray = field(repr=False)
+    fit_range: tuple[int, int] | None
+    r2: float
+    converged: bool
+    warning: str | None
+    n_ref: int
+    dt: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary (NaN becomes None)."""
+        d = asdict(self)
+        d["k"] = [int(v) for v in self.k]
+        d["log_divergence"] = [_json_float(v) for v in self.log_divergence]
+        d["fit_range"] = None if self.fit_range is None else [int(v) for v in self.fit_range]
+        for key in ("lle", "lle_per_sample", "r2", "dt"):
+            d[key] = _json_float(d[key])
+        for key in ("emb_dim", "lag", "min_tsep", "trajectory_len", "n_ref"):
+            d[key] = int(d[key])
+        d["converged"] = bool(self.converged)
+        return d
+
+
+def _json_float(v: float) -> float | None:
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+# --------------------------------------------------------------------------------------------
+# Input and embedding
+# --------------------------------------------------------------------------------------------
+
+
+def _as_series(x: ArrayLike) -> np.ndarray:
+    arr = np.asarray(x, dtype=np.float64)
+    if arr.ndim != 1:
+        raise ParameterError(f"the signal must be one-dimensional, got shape {arr.shape}")
+    if arr.size < 10:
+        raise SignalTooShortError(f"the LLE needs at least 10 samples, got {arr.size}")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        raise NonFiniteError("non-finite sample in the signal", row=int(np.argmax(bad)))
+    if np.ptp(arr) == 0:
+        raise ConstantSignalError("the signal is constant: it has no dynamics")
+    return arr
+
+
+def delay_embedding(x: ArrayLike, emb_dim: int, lag: int) -> np.ndarray:
+    """Delay vectors ``(x_i, x_{i+lag}, ..., x_{i+(emb_dim-1) lag})`` as rows.
+
+    Returns a read-only strided view (no copy) of shape ``(N - (emb_dim - 1) lag, emb_dim)``.
+    """
+    x = np.ascontiguousarray(x, dtype=np.float64)
+    if emb_dim < 1 or lag < 1:
+        raise ParameterError(f"emb_dim and lag must be >= 1, got {emb_dim} and {lag}")
+    m = x.size - (emb_dim - 1) * lag
+    if m < 1:
+        raise SignalTooShortError(
+            f"{x.size} samples cannot be embedded with emb_dim={emb_dim}, lag={lag}"
+        )
+    s = x.strides[0]
+    return np.lib.stride_tricks.as_strided(
+        x, shape=(m, emb_dim), strides=(s, lag * s), writeable=False
+    )
+
+
+def _autocorrelation(x: np.ndarray) -> np.ndarray:
+    """Normalised autocorrelation (biased estimator, FFT, zero-padded), lags 0..N-1."""
+    xc = x - x.mean()
+    n = xc.size
+    nfft = 1 << (2 * n - 1).bit_length()
+    f = np.fft.rfft(xc, nfft)
+    ac = np.fft.irfft(f * np.conj(f), nfft)[:n]
+    return ac / ac[0]
+
+
+def estimate_lag(x: ArrayLike, *, method: str = "acf") -> int:
+    """Embedding delay in samples.
+
+    Parameters
+    ----------
+    x
+        The series.
+    method
+        ``"acf"`` (default): the first lag at which the autocorrelation falls below ``1 - 1/e``
+        of its zero-lag value, the choice of Rosenstein et al. (1993) and of ``nolds.lyap_r``.
+        It gives 1 for uncorrelated map data (logistic map) and about a tenth of the mean
+        period for flows. ``"mi"``: the first local minimum of the time-delayed mutual
+        information (Fraser & Swinney 1986), estimated with 32 equiprobable bins; falls back
+        to ``"acf"`` when there is no minimum below ``N / 10``.
+    """
+    x = _as_series(x)
+    ac = _autocorrelation(x)
+    below = np.nonzero(ac[1:] < 1.0 - 1.0 / math.e)[0]
+    lag_acf = int(below[0]) + 1 if below.size else max(1, x.size // 10)
+    if method == "acf":
+        return lag_acf
+    if method != "mi":
+        raise ParameterError(f"unknown lag method {method!r}; use 'acf' or 'mi'")
+    nb = 32
+    ranks = np.argsort(np.argsort(x, kind="stable"), kind="stable")
+    b = (ranks * nb // x.size).astype(np.int64)
+    max_lag = max(2, x.size // 10)
+    prev = np.inf
+    for lag in range(1, max_lag):
+        joint = np.bincount(b[:-lag] * nb + b[lag:], minlength=nb * nb).astype(np.float64)
+        p = joint[joint > 0] / joint.sum()
+        mi = float(np.sum(p * np.log(p)))  # -H(joint); MI = H(a) + H(b) - H(joint)
+        if mi > prev:
+            return lag - 1
+        prev = mi
+    return lag_acf
+
+
+def estimate_min_tsep(x: ArrayLike) -> int:
+    """Theiler window in samples: the mean period ``ceil(1 / <f>)``, with ``<f>`` the
+    power-weighted mean frequency of the spectrum (DC excluded), as in ``nolds.lyap_r``;
+    capped at ``N / 4``."""
+    x = _as_series(x)
+    n = x.size
+    f = np.fft.rfft(x, 2 * n - 1)
+    freqs = np.fft.rfftfreq(2 * n - 1)
+    psd = np.abs(f) ** 2
+    mf = np.sum(freqs[1:] * psd[1:]) / np.sum(psd[1:])
+    return int(min(math.ceil(1.0 / mf), n // 4))
+
+
+# --------------------------------------------------------------------------------------------
+# Neighbours
+# --------------------------------------------------------------------------------------------
+
+
+def _nearest_outside_window(
+    tree: cKDTree, points: np.ndarray, query_idx: np.ndarray, min_tsep: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Nearest neighbour of ``points[query_idx]`` among the tree's points with index distance
+    ``> min_tsep``. The tree holds ``points[:n_tree]`` (index = row).
+
+    Queries ``k`` = 8, 32, 128 neighbours and, for the points still without a valid one,
+    ``2 min_tsep + 2``: the window holds at most ``2 min_tsep + 1`` points, so that last query
+    always contains one (as long as the tree has more points than that).
+    """
+    n_tree = tree.n
+    nn = np.full(query_idx.size, -1, dtype=np.int64)
+    dist = np.full(query_idx.size, np.inf)
+    todo = np.arange(query_idx.size)
+    ks = [k for k in (8, 32, 128) if k < 2 * min_tsep + 2] + [2 * min_tsep + 2]
+    for k in ks:
+        if todo.size == 0:
+            break
+        k = min(k, n_tree)
+        d, j = tree.query(points[query_idx[todo]], k=k)
+        if k == 1:
+            d, j = d[:, None], j[:, None]
+        ok = np.abs(j - query_idx[todo, None]) > min_tsep
+        ok &= j < n_tree  # missing neighbours come back as index n_tree
+        has = ok.any(axis=1)
+        first = np.argmax(ok, axis=1)
+        rows = np.nonzero(has)[0]
+        nn[todo[rows]] = j[rows, first[rows]]
+        dist[todo[rows]] = d[rows, first[rows]]
+        todo = todo[~has]
+    if todo.size:
+        raise ParameterError(
+            f"no neighbour outside the Theiler window (min_tsep={min_tsep}) for "
+            f"{todo.size} points: the series is too short for this window"
+        )
+    return nn, dist
+
+
+def false_nearest_neighbours(
+    x: ArrayLike,
+    lag: int,
+    max_dim: int = MAX_EMB_DIM,
+    *,
+    min_tsep: int = 0,
+    rtol: float = 15.0,
+    atol: float = 2.0,
+    n_points: int = FNN_POINTS,
+    seed: int = 0,
+) -> np.ndarray:
+    """Fraction of false nearest neighbours for ``m = 1 .. max_dim`` (Kennel et al. 1992).
+
+    A neighbour ``j`` of ``i`` in dimension ``m`` (distance ``R_m``, Theiler window
+    ``min_tsep``) is false when adding the next delay coordinate separates them:
+    ``|x_{i+m lag} - x_{j+m lag}| / R_m > rtol`` (criterion 1) or
+    ``R_{m+1} / R_A > atol`` with ``R_A`` the standard deviation of the series (criterion 2).
+    ``n_points`` seeded random reference points are tested (all if fewer).
+    """
+    x = _as_series(x)
+    rng = np.random.default_rng(seed)
+    ra = float(np.std(x))
+    out = np.empty(max_dim)
+    for m in range(1, max_dim + 1):
+        n_vec = x.size - m * lag  # vectors that have an (m+1)-th coordinate
+        if n_vec <= 2 * min_tsep + 2:
+            out[m - 1 :] = np.nan
+            break
+        emb = delay_embedding(x, m, lag)[:n_vec]
+        tree = cKDTree(emb)
+        q = (
+            np.arange(n_vec)
+            if n_vec <= n_points
+            else np.sort(rng.choice(n_vec, n_points, replace=False))
+        )
+        j, r = _nearest_outside_window(tree, emb, q, min_tsep)
+        extra = np.abs(x[q + m * lag] - x[j + m * lag])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            crit1 = np.where(r > 0, extra / r, np.inf) > rtol
+        crit2 = np.sqrt(r**2 + extra**2) / ra > atol
+        out[m - 1] = float(np.mean(crit1 | crit2))
+    return out
+
+
+def estimate_emb_dim(
+    x: ArrayLike,
+    lag: int,
+    *,
+    min_tsep: int = 0,
+    max_dim: int = MAX_EMB_DIM,
+    threshold: float = FNN_THRESHOLD,
+    seed: int = 0,
+) -> int:
+    """Embedding dimension: the smallest ``m`` whose false-nearest-neighbour fraction is below
+    ``threshold`` (1 %); if none is, the ``m`` after which the fraction stops falling by more
+    than 10 % of its value (noise keeps FNN finite), capped at ``max_dim``. At least 2."""
+    fnn = false_nearest_neighbours(x, lag, max_dim, min_tsep=min_tsep, seed=seed)
+    ok = np.nonzero(fnn < threshold)[0]
+    if ok.size:
+        return max(2, int(ok[0]) + 1)
+    for m in range(1, max_dim):
+        a, b = fnn[m - 1], fnn[m]
+        if not np.isfinite(b) or b > 0.9 * a:
+            return max(2, m)
+    return max_dim
+
+
+# --------------------------------------------------------------------------------------------
+# Divergence curve and its linear range
+# --------------------------------------------------------------------------------------------
+
+
+def divergence_curve(
+    emb: np.ndarray,
+    ref: np.ndarray,
+    nn: np.ndarray,
+    trajectory_len: int,
+    floor: float = 0.0,
+) -> np.ndarray:
+    """Mean log distance ``d(k)``, ``k = 0 .. trajectory_len - 1``, of the pairs
+    ``(ref, nn)`` (Rosenstein et al. 1993, Eq. 10). Pairs at zero distance are left out of
+    the mean at that ``k`` (as in ``nolds.lyap_r``); an all-zero step gives ``-inf``.
+    Positive distances below ``floor`` (rounding noise, e.g. an exactly periodic series
+    sampled at an integer period) are raised to ``floor``."""
+    out = np.empty(trajectory_len)
+    for k in range(trajectory_len):
+        diff = emb[ref + k] - emb[nn + k]
+        d = np.sqrt(np.einsum("ij,ij->i", diff, diff))
+        d = np.maximum(d[d > 0], floor)
+        out[k] = np.mean(np.log(d)) if d.size else -np.inf
+    return out
+
+
+def _linfit(k: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
+    """Least-squares line: slope, intercept, r2."""
+    slope, intercept = np.polyfit(k, y, 1)
+    res = y - (slope * k + intercept)
+    ss = float(np.sum((y - y.mean()) ** 2))
+    r2 = 1.0 - float(np.sum(res**2)) / ss if ss > 0 else 0.0
+    return float(slope), float(intercept), r2
+
+
+def find_linear_range(
+    y: np.ndarray, *, tol: float = 0.1, sat_level: float = 0.9, min_points: int = 5
+) -> tuple[int, int] | None:
+    """Automatic linear range of a divergence curve ``y(k)``.
+
+    Method (documented in ``docs/lyapunov.md``):
+
+    1. Search only up to ``k_sat``, the first step at which ``y`` has covered ``sat_level``
+       (90 %) of its total rise ``max(y) - y(0)``: beyond it the curve bends into the plateau
+       set by the attractor size.
+    2. Local slopes ``s(k)``: least-squares slopes over sliding windows of ``w`` points,
+       ``w = max(3, k_sat / 10)``.
+    3. The linear range is the longest run of consecutive windows whose local slopes all lie
+       within ``+-tol`` (10 %) of the run's median slope and are positive; the initial
+       transient (neighbour pairs not yet aligned with the unstable direction) and the bend
+       have different slopes and fall outside it.
+
+    Returns ``(k_start, k_stop)`` (``k_stop`` exclusive) or None when no run of at least
+    ``min_points`` points exists (white noise: the curve jumps to its plateau in one step).
+    """
+    y = np.asarray(y, dtype=np.float64)
+    finite = np.isfinite(y)
+    if not finite.all():
+        # -inf only at the start (pairs at zero distance): skip those steps
+        first = int(np.argmax(finite))
+        if not finite[first:].all():
+            return None
+        rng = find_linear_range(y[first:], tol=tol, sat_level=sat_level, min_points=min_points)
+        return None if rng is None else (rng[0] + first, rng[1] + first)
+    rise = float(np.max(y) - y[0])
+    if rise <= 0:
+        return None
+    k_sat = int(np.argmax(y >= y[0] + sat_level * rise))
+    n = k_sat + 1
+    if n < min_points:
+        return None
+    w = max(3, n // 10)
+    if n < w + 1:
+        return None
+    # sliding least-squares slopes: s_i over y[i : i + w]
+    kk = np.arange(w, dtype=np.float64) - (w - 1) / 2.0
+    denom = float(np.sum(kk**2))
+    windows = np.lib.stride_tricks.sliding_window_view(y[:n], w)
+    s = windows @ kk / denom
+    ns = s.size
+    # subsample candidate runs on a grid of at most ~200 starts for O(200^2) work
+    step = max(1, ns // 200)
+    best: tuple[int, int] | None = None
+    best_len = 0
+    for a in range(0, ns, step):
+        for b in range(ns, a, -step):
+            if b - a <= best_len:
+                break
+            seg = s[a:b]
+            med = float(np.median(seg))
+            if med <= 0:
+                continue
+            if np.all(np.abs(seg - med) <= tol * med):
+                best, best_len = (a, b), b - a
+                break
+    if best is None:
+        return None
+    k_start, k_stop = best[0], best[1] - 1 + w
+    if k_stop - k_start < min_points:
+        return None
+    return k_start, k_stop
+
+
+def _saturated(y: np.ndarray, fit_slope: float) -> bool:
+    """True when the last fifth of the curve rises at less than 20 % of the fitted slope."""
+    tail = y[int(0.8 * y.size) :]
+    if tail.size < 3 or not np.all(np.isfinite(tail)):
+        return False
+    slope = np.polyfit(np.arange(tail.size, dtype=np.float64), tail, 1)[0]
+    return bool(slope < 0.2 * fit_slope)
+
+
+def _warn(msg: str) -> None:
+    logger.warning(msg)
+    warnings.warn(msg, LyapunovWarning, stacklevel=3)
+
+
+def largest_lyapunov_exponent(
+    x: ArrayLike,
+    *,
+    dt: float = 1.0,
+    emb_dim: int | None = None,
+    lag: int | None = None,
+    min_tsep: int | None = None,
+    trajectory_len: int | None = None,
+    fit_range: tuple[int, int] | None = None,
+    max_points: int | None = None,
+    seed: int = 0,
+) -> LyapunovResult:
+    """Largest Lyapunov exponent of a scalar time series by Rosenstein's method.
+
+    Delay-embeds the series, pairs every reference point with its nearest neighbour outside
+    the Theiler window, averages the log distance of the pairs ``k`` steps later (``d(k)``,
+    Rosenstein et al. 1993, Eq. 10) and fits a line to the linear range of ``d(k)``. The slope
+    per step divided by ``dt`` is the LLE per unit time, the quantity the paper's "Dynamical
+    tools" section computes from the equations of motion.
+
+    Parameters
+    ----------
+    x
+        The series (1-D, finite, not constant).
+    dt
+        Sampling interval; the result ``lle`` is per unit of this time.
+    emb_dim
+        Embedding dimension. Default: false nearest neighbours (Kennel et al. 1992,
+        :func:`estimate_emb_dim`), the smallest dimension with < 1 % false neighbours, capped
+        at 10. Too small folds the attractor (spurious close neighbours, exponent too large);
+        too large dilutes neighbours with noise.
+    lag
+        Delay in samples. Default: first drop of the autocorrelation below ``1 - 1/e``
+        (:func:`estimate_lag`, Rosenstein's choice). Sets how much each coordinate adds.
+    min_tsep
+        Theiler window in samples: neighbours closer in time are excluded, so pairs sit on
+        different stretches of the trajectory. Default: the mean period from the spectrum
+        (:func:`estimate_min_tsep`, as nolds). Too small pairs a point with its own
+        trajectory (curve grows slowly, exponent too small).
+    trajectory_len
+        Steps ``k`` of the divergence curve. Default: start at ``max(20, 2 min_tsep)`` and
+        double until the curve saturates (its last fifth flat), up to ``min(N / 5, 4096)``.
+        Given explicitly, the neighbour candidates are the first ``M - trajectory_len + 1``
+        delay vectors, exactly as ``nolds.lyap_r``.
+    fit_range
+        ``(k_start, k_stop)`` of the linear fit (stop exclusive). Default: detected by
+        :func:`find_linear_range` (longest run of constant local slope below 90 % of the rise).
+    max_points
+        Reference points followed (a seeded random subset when more are available); all
+        delay vectors still serve as neighbour candidates. Default 20 000. Fewer points make a
+        noisier curve, not a biased one.
+    seed
+        Seed of the subset choices (reference points here and in the FNN test).
+
+    Returns
+    -------
+    LyapunovResult
+        With ``converged=False`` and a :class:`LyapunovWarning` when the curve has no linear
+        range (``lle`` NaN: white noise, too-short or too-coarse series) or does not saturate
+        within ``trajectory_len``. A curve that rises by less than a factor 4 overall
+        (``ln 4``) shows no exponential divergence: a regular (periodic or quasi-periodic)
+        signal, reported as the slope of the whole curve (about 0) with ``converged=True``.
+    """
+    x = _as_series(x)
+    if not (dt > 0 and math.isfinite(dt)):
+        raise ParameterError(f"dt must be positive and finite, got {dt}")
+    n = x.size
+    if min_tsep is None:
+        min_tsep = estimate_min_tsep(x)
+    if lag is None:
+        lag = estimate_lag(x)
+    if emb_dim is None:
+        emb_dim = estimate_emb_dim(x, lag, min_tsep=min_tsep, seed=seed)
+    for name, v, lo in (("emb_dim", emb_dim, 1), ("lag", lag, 1), ("min_tsep", min_tsep, 0)):
+        if int(v) != v or v < lo:
+            raise ParameterError(f"{name} must be an integer >= {lo}, got {v}")
+    emb_dim, lag, min_tsep = int(emb_dim), int(lag), int(min_tsep)
+    if max_points is None:
+        max_points = DEFAULT_MAX_POINTS
+    if max_points < 10:
+        raise ParameterError(f"max_points must be >= 10, got {max_points}")
+
+    emb = delay_embedding(x, emb_dim, lag)
+    # distances below 1e-10 of the signal's spread are rounding noise
+    floor = 1e-10 * float(np.std(x)) * math.sqrt(emb_dim)
+    m_vec = emb.shape[0]
+    adaptive = trajectory_len is None
+    if adaptive:
+        length = max(20, 2 * min_tsep)
+        cap = max(length, min(m_vec // 5, 4096))
+        length = min(length, cap)
+    else:
+        length = cap = int(trajectory_len)
+        if length < 2:
+            raise ParameterError(f"trajectory_len must be >= 2, got {trajectory_len}")
+    n_tree = m_vec - length + 1
+    if n_tree <= 2 * min_tsep + 1:
+        raise SignalTooShortError(
+            f"{n} samples are too few for emb_dim={emb_dim}, lag={lag}, "
+            f"min_tsep={min_tsep}, trajectory_len={length}"
+        )
+    rng = np.random.default_rng(seed)
+    tree = cKDTree(emb[:n_tree])
+    ref = np.arange(n_tree)
+    if ref.size > max_points:
+        ref = np.sort(rng.choice(n_tree, max_points, replace=False))
+    nn, _ = _nearest_outside_window(tree, emb, ref, min_tsep)
+    logger.debug(
+        "LLE: emb_dim=%d lag=%d min_tsep=%d, %d reference points", emb_dim, lag, min_tsep, ref.size
+    )
+
+    while True:
+        keep = np.maximum(ref, nn) < m_vec - length + 1
+        curve = divergence_curve(emb, ref[keep], nn[keep], length, floor=floor)
+        rng_fit = fit_range if fit_range is not None else find_linear_range(curve)
+        if not adaptive or length >= cap:
+            break
+        if rng_fit is not None:
+            a, b = rng_fit
+            slope = _linfit(np.arange(a, b, dtype=np.float64), curve[a:b])[0]
+            if _saturated(curve, slope):
+                break
+        elif np.isfinite(curve).all() and np.max(curve) - curve[0] < MIN_RISE:
+            pass  # no divergence yet: a longer curve may show it
+        else:
+            break  # no linear range although the curve rises: longer will not help
+        length = min(2 * length, cap)
+    n_ref = int(keep.sum())
+    k = np.arange(length)
+
+    warning: str | None = None
+    finite = np.isfinite(curve)
+    rise = float(np.max(curve[finite]) - curve[finite][0]) if finite.any() else 0.0
+    if fit_range is not None:
+        a, b = int(fit_range[0]), int(fit_range[1])
+        if not (0 <= a < b <= length and b - a >= 2):
+            raise ParameterError(f"fit_range {fit_range} is not inside 0..{length}")
+        slope, _, r2 = _linfit(k[a:b].astype(np.float64), curve[a:b])
+        converged = bool(np.isfinite(slope))
+        rng_fit = (a, b)
+    elif rise < MIN_RISE and finite.all():
+        # neighbours never separate by a factor 4: regular signal, exponent 0
+        slope, _, r2 = _linfit(k.astype(np.float64), curve)
+        rng_fit, converged = (0, length), True
+        logger.info("LLE: the divergence curve rises by %.3g only: a regular signal", rise)
+    elif rng_fit is None:
+        slope, r2, converged = math.nan, math.nan, False
+        warning = (
+            "the divergence curve has no linear range (it jumps to its plateau: noise, or a "
+            "sampling too coarse for the divergence); LLE undefined"
+        )
+    else:
+        a, b = rng_fit
+        slope, _, r2 = _linfit(k[a:b].astype(np.float64), curve[a:b])
+        converged = _saturated(curve, slope)
+        if not converged:
+            warning = (
+                f"the divergence curve does not saturate within trajectory_len={length}; "
+                "the linear range may be misplaced"
+            )
+    if warning is not None:
+        _warn(warning)
+    return LyapunovResult(
+        lle=slope / dt,
+        lle_per_sample=slope,
+        emb_dim=emb_dim,
+        lag=lag,
+        min_tsep=min_tsep,
+        trajectory_len=length,
+        k=k,
+        log_divergence=curve,
+        fit_range=rng_fit,
+        r2=r2,
+        converged=converged,
+        warning=warning,
+        n_ref=n_ref,
+        dt=float(dt),
+    )

@@ -1,0 +1,205 @@
+"""Largest Lyapunov exponent of a time series (aetools.lyapunov): checked against analytic
+values (logistic map ln 2, Lorenz 0.906) and against nolds.lyap_r (a second implementation)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import pathlib
+import warnings
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from aetools.errors import ConstantSignalError, NonFiniteError, ParameterError
+from aetools.lyapunov import (
+    LyapunovWarning,
+    delay_embedding,
+    estimate_emb_dim,
+    estimate_lag,
+    false_nearest_neighbours,
+    find_linear_range,
+    largest_lyapunov_exponent,
+)
+
+LORENZ_LLE = 0.9056  # sigma=10, rho=28, beta=8/3 (Sprott 2003, "Chaos and Time-Series Analysis")
+
+
+def _nolds():
+    """nolds' measures module. nolds 0.6.3's package ``__init__`` fails on Python 3.11
+    (``importlib.resources.files`` on a module), so load ``measures.py`` directly then."""
+    try:
+        import nolds
+
+        return nolds
+    except TypeError:
+        spec = importlib.util.find_spec("nolds")
+        path = pathlib.Path(spec.submodule_search_locations[0]) / "measures.py"
+        s = importlib.util.spec_from_file_location("_nolds_measures", path)
+        mod = importlib.util.module_from_spec(s)
+        s.loader.exec_module(mod)
+        return mod
+
+
+def logistic_map(n: int, x0: float = 0.3, burn: int = 100) -> np.ndarray:
+    x = np.empty(n + burn)
+    x[0] = x0
+    for i in range(1, n + burn):
+        x[i] = 4.0 * x[i - 1] * (1.0 - x[i - 1])
+    return x[burn:]
+
+
+def lorenz_x(n: int, dt: float = 0.01, burn: float = 20.0, u0=(1.0, 1.0, 1.0)) -> np.ndarray:
+    def f(t, u):
+        return [10.0 * (u[1] - u[0]), u[0] * (28.0 - u[2]) - u[1], u[0] * u[1] - 8.0 / 3.0 * u[2]]
+
+    t = burn + np.arange(n) * dt
+    sol = solve_ivp(f, (0.0, t[-1]), list(u0), t_eval=t, rtol=1e-10, atol=1e-10, method="DOP853")
+    assert sol.success
+    return sol.y[0]
+
+
+@pytest.fixture(scope="module")
+def lorenz():
+    return lorenz_x(20_000)
+
+
+@pytest.mark.parametrize("x0", [0.3, 0.1234, 0.71])
+def test_logistic_map_ln2(x0):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", LyapunovWarning)
+        r = largest_lyapunov_exponent(logistic_map(5000, x0=x0))
+    assert r.converged and r.warning is None
+    assert r.lle == pytest.approx(math.log(2.0), rel=0.05)
+    assert r.lag == 1
+    assert r.r2 > 0.99
+
+
+def test_lorenz_x_series(lorenz):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", LyapunovWarning)
+        r = largest_lyapunov_exponent(lorenz, dt=0.01)
+    assert r.converged
+    assert r.lle == pytest.approx(LORENZ_LLE, rel=0.05)
+    assert r.lle_per_sample == pytest.approx(r.lle * 0.01)
+    assert r.emb_dim >= 3  # FNN: the Lorenz attractor needs at least 3 delay coordinates
+    a, b = r.fit_range
+    assert 0 <= a < b <= r.trajectory_len and b - a > 100
+    # the curve saturates near ln(attractor size) and the fit excludes the plateau
+    assert r.log_divergence[-1] > r.log_divergence[b - 1] - 0.5
+
+
+def test_lorenz_other_initial_condition():
+    x = lorenz_x(20_000, u0=(-3.0, 2.0, 20.0))
+    r = largest_lyapunov_exponent(x, dt=0.01, seed=3)
+    assert r.converged
+    assert r.lle == pytest.approx(LORENZ_LLE, rel=0.05)
+
+
+def test_matches_nolds_lyap_r(lorenz):
+    """Same emb_dim / lag / min_tsep / trajectory_len and a least-squares fit over the whole
+    curve: nolds builds the N x N distance matrix, we use a k-d tree; the neighbours, hence
+    the divergence curve and the slope, must coincide."""
+    nolds = _nolds()
+    x = lorenz[:3000:2]
+    kw = dict(emb_dim=4, lag=5, min_tsep=40, trajectory_len=60)
+    ref, (ks, div, _) = nolds.lyap_r(x, fit="poly", debug_data=True, **kw)
+    ours = largest_lyapunov_exponent(x, fit_range=(0, 60), **kw)
+    np.testing.assert_allclose(ours.log_divergence, div, rtol=0, atol=1e-9)
+    assert ours.lle_per_sample == pytest.approx(ref, rel=1e-9)
+
+
+def test_matches_nolds_default_min_tsep():
+    """Our default Theiler window follows nolds' rule (mean period from the spectrum): leaving
+    it to both libraries must give the same curve. (The default lags differ on purpose: nolds
+    thresholds the autocorrelation without removing the mean, which for a positive series
+    such as the logistic map never drops; ours is the centred autocorrelation.)"""
+    nolds = _nolds()
+    x = logistic_map(1500, x0=0.2)
+    ref, (ks, div, _) = nolds.lyap_r(
+        x, emb_dim=3, lag=1, trajectory_len=15, fit="poly", debug_data=True
+    )
+    ours = largest_lyapunov_exponent(x, emb_dim=3, lag=1, trajectory_len=15, fit_range=(0, 15))
+    np.testing.assert_allclose(ours.log_divergence, div, atol=1e-9)
+
+
+def test_white_noise_not_converged():
+    x = np.random.default_rng(0).normal(size=5000)
+    with pytest.warns(LyapunovWarning, match="no linear range"):
+        r = largest_lyapunov_exponent(x)
+    assert not r.converged
+    assert math.isnan(r.lle)
+    assert "no linear range" in r.warning
+    d = r.to_dict()
+    assert d["lle"] is None and d["converged"] is False
+    json.dumps(d)
+
+
+@pytest.mark.parametrize("period", [37.3, 50.0])
+def test_periodic_signal_zero(period):
+    n = np.arange(5000)
+    x = np.sin(2 * np.pi * n / period) + 0.3 * np.sin(4 * np.pi * n / period + 1.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", LyapunovWarning)
+        r = largest_lyapunov_exponent(x, dt=0.1)
+    assert r.converged
+    # less than 5 % growth of the neighbour distance per period
+    assert abs(r.lle_per_sample) * period < 0.05
+
+
+def test_max_points_subsample_close(lorenz):
+    full = largest_lyapunov_exponent(lorenz[:10_000], dt=0.01, emb_dim=3, lag=19)
+    sub = largest_lyapunov_exponent(lorenz[:10_000], dt=0.01, emb_dim=3, lag=19, max_points=3000)
+    assert sub.n_ref <= 3000 < full.n_ref
+    assert sub.lle == pytest.approx(full.lle, rel=0.1)
+
+
+def test_fnn_lorenz_and_logistic(lorenz):
+    x = lorenz[:8000]
+    fnn = false_nearest_neighbours(x, lag=19, max_dim=5, min_tsep=100)
+    assert fnn[0] > 0.5  # a 1-D projection folds the attractor
+    assert fnn[2] < 0.02  # three coordinates unfold it
+    assert estimate_emb_dim(x, 19, min_tsep=100) == 3
+    # the logistic map is a 1-D map: no false neighbours at all; the floor is 2
+    assert estimate_emb_dim(logistic_map(3000), 1) == 2
+
+
+def test_lag_estimates(lorenz):
+    assert estimate_lag(logistic_map(3000)) == 1
+    lag_acf = estimate_lag(lorenz)
+    lag_mi = estimate_lag(lorenz, method="mi")
+    # both are a fraction of the ~0.75 time-unit mean orbit (75 samples)
+    assert 5 <= lag_acf <= 40 and 5 <= lag_mi <= 40
+    with pytest.raises(ParameterError):
+        estimate_lag(lorenz, method="bogus")
+
+
+def test_delay_embedding_view():
+    x = np.arange(10.0)
+    e = delay_embedding(x, 3, 2)
+    assert e.shape == (6, 3)
+    np.testing.assert_array_equal(e[1], [1.0, 3.0, 5.0])
+
+
+def test_find_linear_range_piecewise():
+    k = np.arange(200.0)
+    y = np.where(k < 120, -5 + 0.05 * k, 1.0)
+    y[:10] = -5 + 0.2 * k[:10] - 1.5  # a steeper transient that ends at y = -5 + 0.5 - 1.5 ...
+    rng = find_linear_range(y)
+    assert rng is not None
+    a, b = rng
+    assert 8 <= a <= 25 and 95 <= b <= 120
+    slope = np.polyfit(k[a:b], y[a:b], 1)[0]
+    assert slope == pytest.approx(0.05, rel=0.02)
+    assert find_linear_range(np.r_[-5.0, np.zeros(50)]) is None
+
+
+def test_bad_inputs():
+    with pytest.raises(ConstantSignalError):
+        largest_lyapunov_exponent(np.ones(100))
+    with pytest.raises(NonFiniteError):
+        largest_lyapunov_exponent(np.r_[np.arange(50.0), np.nan])
+    with pytest.raises(ParameterError):
+        largest_lyapunov_exponent(np.random.default_rng(0).normal(size=200), dt=-1.0)
