@@ -1,0 +1,26 @@
+"""Power-law exponents of event sizes and durations (issue 3).
+
+Modules, one job each: :mod:`~aetools.fits.powerlaw_mle` (single power law, bounded/unbounded,
+continuous/discrete), :mod:`~aetools.fits.sampling` (samplers), :mod:`~aetools.fits.range_selection`
+(fitted range by KS distance), :mod:`~aetools.fits.broken` (two-stage fits),
+:mod:`~aetools.fits.compare` (single vs two-stage), :mod:`~aetools.fits.lsq` (least-squares
+slopes), :mod:`~aetools.fits.bootstrap` and :mod:`~aetools.fits.report` (pipeline aggregate).
+"""
+
+from __future__ import annotations
+
+from aetools.fits.powerlaw_mle import PowerLawFit, fit_power_law, power_law_cdf
+from aetools.fits.sampling import (
+    sample_broken_power_law,
+    sample_power_law,
+    sample_smooth_duration,
+)
+
+__all__ = [
+    "PowerLawFit",
+    "fit_power_law",
+    "power_law_cdf",
+    "sample_broken_power_law",
+    "sample_power_law",
+    "sample_smooth_duration",
+]

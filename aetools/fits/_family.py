@@ -1,0 +1,166 @@
+"""Normalisers and log-moments of power-law pieces, for any real exponent.
+
+A power-law *piece* is the density ``x**-a`` restricted to ``[lo, hi]``, either continuous
+(Lebesgue measure) or discrete (the integers ``lo, lo+1, ..., hi``). Every estimator in
+:mod:`aetools.fits` is built on three numbers per piece: the log normaliser ``log Z(a)`` and the
+mean and variance of ``log x`` under the piece. Because ``-a`` is the natural parameter of an
+exponential family with sufficient statistic ``log x``, ``d log Z / da = -E[log x]`` and
+``d^2 log Z / da^2 = Var[log x]``: the score and the Fisher information follow at once.
+
+Continuous pieces use closed forms in ``t = (1 - a) log(hi / lo)`` written so that nothing divides
+by ``1 - a``: ``Z = lo**(1-a) * log(hi/lo) * expm1(t)/t``, and ``expm1(t)/t -> 1`` as ``a -> 1``
+(series below ``|t| < 1e-2``). Discrete pieces sum the first ``_M0`` integers directly and the
+rest by Euler-Maclaurin (integral from the continuous closed forms plus the endpoint and first
+derivative corrections); with ``_M0 = 256`` the truncation error is below 1e-10 relative.
+All functions broadcast over arrays of ``a``, ``lo``, ``hi``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+_SMALL = 1e-2  # below this |t| the series forms are used
+_M0 = 256  # integers summed directly in a discrete piece before Euler-Maclaurin takes over
+A_LIMIT = 40.0  # exponents are clipped to [-A_LIMIT, A_LIMIT] inside the moment functions
+
+
+def log_expm1_ratio(t: np.ndarray) -> np.ndarray:
+    """``log(expm1(t) / t)``, finite for every real t (1 at t = 0 -> 0)."""
+    t = np.asarray(t, dtype=float)
+    s = np.abs(t)
+    small = s < _SMALL
+    ss = np.where(small, 1.0, s)
+    big = np.maximum(t, 0.0) + np.log(-np.expm1(-ss) / ss)
+    series = t / 2.0 + t * t / 24.0
+    return np.where(small, series, big)
+
+
+def mean_fraction(t: np.ndarray) -> np.ndarray:
+    """Mean of ``y / L`` for the density ``exp(t y / L)`` on ``y in [0, L]``.
+
+    ``g(t) = 1 / (1 - exp(-t)) - 1 / t``; increasing from 0 (t -> -inf) to 1 (t -> +inf),
+    ``g(0) = 1/2``, ``g(-t) = 1 - g(t)``.
+    """
+    t = np.asarray(t, dtype=float)
+    s = np.abs(t)
+    small = s < _SMALL
+    ss = np.where(small, 1.0, s)
+    gpos = 1.0 / (-np.expm1(-ss)) - 1.0 / ss
+    gpos = np.where(small, 0.5 + s / 12.0 - s**3 / 720.0 + s**5 / 30240.0, gpos)
+    return np.where(t >= 0, gpos, 1.0 - gpos)
+
+
+def var_fraction(t: np.ndarray) -> np.ndarray:
+    """Variance of ``y / L`` for the density ``exp(t y / L)`` on ``[0, L]``: ``g'(t)``."""
+    t = np.asarray(t, dtype=float)
+    s = np.abs(t)
+    small = s < _SMALL
+    ss = np.where(small, 1.0, s)
+    e = np.exp(-ss)
+    big = 1.0 / ss**2 - e / (-np.expm1(-ss)) ** 2
+    series = 1.0 / 12.0 - s**2 / 240.0 + s**4 / 6048.0
+    return np.where(small, series, np.maximum(big, 0.0))
+
+
+def continuous_moments(a, lo, hi):
+    """``(log Z, E[log x], Var[log x])`` of ``x**-a`` on the real interval ``[lo, hi]``.
+
+    ``Z = int_lo^hi x**-a dx``; requires ``0 < lo < hi < inf``.
+    """
+    a = np.clip(np.asarray(a, dtype=float), -A_LIMIT, A_LIMIT)
+    llo = np.log(np.asarray(lo, dtype=float))
+    L = np.log(np.asarray(hi, dtype=float)) - llo
+    t = (1.0 - a) * L
+    logz = (1.0 - a) * llo + np.log(L) + log_expm1_ratio(t)
+    mean = llo + L * mean_fraction(t)
+    var = L * L * var_fraction(t)
+    return logz, mean, var
+
+
+def discrete_moments(a, lo, hi):
+    """``(log Z, E[log k], Var[log k])`` of ``k**-a`` on the integers ``lo..hi``.
+
+    Direct sum over the first ``_M0`` integers, Euler-Maclaurin for the rest.
+    """
+    a = np.clip(np.asarray(a, dtype=float), -A_LIMIT, A_LIMIT)
+    lo = np.asarray(lo, dtype=float)
+    hi = np.asarray(hi, dtype=float)
+    a, lo, hi = np.broadcast_arrays(a, lo, hi)
+    llo = np.log(lo)
+    k = lo[..., None] + np.arange(_M0, dtype=float)
+    mask = k <= hi[..., None]
+    z = np.log(k) - llo[..., None]  # shifted log: z = log(k / lo) >= 0
+    w = np.where(mask, np.exp(-a[..., None] * z), 0.0)
+    s0 = w.sum(axis=-1)
+    s1 = (w * z).sum(axis=-1)
+    s2 = (w * z * z).sum(axis=-1)
+
+    tail = hi >= lo + _M0
+    if np.any(tail):
+        k0 = np.where(tail, lo + _M0, 1.0)
+        kh = np.where(tail, hi, 2.0)
+        kh = np.where(kh > k0, kh, k0 + 1.0)  # single-point tail handled by the endpoint term
+        at = np.where(tail, a, 0.0)
+        lz, m, v = continuous_moments(at, k0, kh)
+        single = np.where(tail, hi, 2.0) <= k0
+        i0 = np.where(single, 0.0, np.exp(lz + at * llo))  # int of (k/lo)**-a dk
+        mz = m - llo
+        i1 = i0 * mz
+        i2 = i0 * (v + mz * mz)
+
+        def f_and_df(kk):
+            zz = np.log(kk) - llo
+            e = np.exp(-at * zz)
+            f = (e, e * zz, e * zz * zz)
+            d = (-at * e / kk, e * (1.0 - at * zz) / kk, e * (2.0 * zz - at * zz * zz) / kk)
+            return f, d
+
+        (fa0, fa1, fa2), (da0, da1, da2) = f_and_df(k0)
+        (fb0, fb1, fb2), (db0, db1, db2) = f_and_df(np.where(single, k0, kh))
+        half = np.where(single, 0.0, 0.5)
+        # single-point tail: just f(k0)
+        t0 = np.where(single, fa0, i0 + half * (fa0 + fb0) + (db0 - da0) / 12.0)
+        t1 = np.where(single, fa1, i1 + half * (fa1 + fb1) + (db1 - da1) / 12.0)
+        t2 = np.where(single, fa2, i2 + half * (fa2 + fb2) + (db2 - da2) / 12.0)
+        s0 = s0 + np.where(tail, t0, 0.0)
+        s1 = s1 + np.where(tail, t1, 0.0)
+        s2 = s2 + np.where(tail, t2, 0.0)
+
+    mz = s1 / s0
+    var = np.maximum(s2 / s0 - mz * mz, 0.0)
+    logz = np.log(s0) - a * llo
+    return logz, llo + mz, var
+
+
+def piece_moments(a, lo, hi, discrete: bool):
+    """Dispatch to :func:`continuous_moments` or :func:`discrete_moments`."""
+    if discrete:
+        return discrete_moments(a, lo, hi)
+    return continuous_moments(a, lo, hi)
+
+
+def trunc_cdf(x, a, lo, hi):
+    """CDF at ``x`` of the continuous piece ``x**-a`` on ``[lo, hi]``, stable for every a."""
+    x = np.clip(np.asarray(x, dtype=float), lo, hi)
+    L = np.log(hi / lo)
+    s = np.log(x / lo) / L
+    t = (1.0 - a) * L
+    if abs(t) < 1e-12:
+        return s
+    if t > 0:
+        return np.exp(t * (s - 1.0)) * (-np.expm1(-t * s)) / (-np.expm1(-t))
+    return np.expm1(t * s) / np.expm1(t)
+
+
+def trunc_ppf(u, a, lo, hi):
+    """Inverse of :func:`trunc_cdf` (``u`` in [0, 1])."""
+    u = np.asarray(u, dtype=float)
+    L = np.log(hi / lo)
+    t = (1.0 - a) * L
+    if abs(t) < 1e-12:
+        y = u * L
+    elif t > 0:
+        y = L + np.log(u + (1.0 - u) * np.exp(-t)) / (1.0 - a)
+    else:
+        y = np.log1p(u * np.expm1(t)) / (1.0 - a)
+    return np.clip(lo * np.exp(y), lo, hi)
