@@ -374,7 +374,7 @@ def test_irregular_tolerance_is_relative():
 
 
 def test_constant_check_is_chunked_and_exact():
-    from aetools.io import validate
+    from aetools.io import chunks as validate
 
     x = np.zeros(3 * validate.CHUNK + 5, dtype=np.int16)
     with pytest.raises(E.ConstantSignalError):

@@ -165,3 +165,17 @@ def test_large_int16_is_memmapped_without_float_copy(tmp_path):
     assert int(sig.values[123_456]) == 123_456 % 1000
     mono = load_wav(write_wav(tmp_path / "mono.wav", x[:, 1], 44100, bits=16))
     assert isinstance(mono.values, np.memmap) and mono.values.dtype == np.int16
+
+
+def test_iter_chunks_releases_pages_without_changing_data(tmp_path):
+    """Chunked scans drop pages from the resident set; the data read back are unchanged."""
+    from aetools.io.chunks import iter_chunks
+
+    x = RNG.normal(size=(50_000, 2)).astype(np.float32)
+    p = write_wav(tmp_path / "f.wav", x, 1000, bits=32, float_=True)
+    sig = load_wav(p, channel=1)
+    total = sum(float(part.astype(np.float64).sum()) for _, part in iter_chunks(sig.values, 4096))
+    assert total == pytest.approx(float(x[:, 1].astype(np.float64).sum()), rel=1e-12)
+    np.testing.assert_array_equal(sig.values, x[:, 1])  # still readable after release
+    starts = [s for s, _ in iter_chunks(np.arange(10), 4)]
+    assert starts == [0, 4, 8]

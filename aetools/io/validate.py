@@ -22,6 +22,7 @@ from aetools.errors import (
     SignalTooShortError,
     TimeStampError,
 )
+from aetools.io.chunks import iter_chunks
 from aetools.signal import Signal
 
 log = logging.getLogger(__name__)
@@ -29,9 +30,6 @@ log = logging.getLogger(__name__)
 NanPolicy = Literal["raise", "drop", "interpolate"]
 NAN_POLICIES: tuple[str, ...] = ("raise", "drop", "interpolate")
 
-#: Samples per chunk when scanning (possibly memory-mapped) arrays: 4 Mi samples keeps the
-#: temporary boolean/float arrays of a scan at a few tens of MB whatever the file size.
-CHUNK = 2**22
 
 #: Relative tolerance on the spacing of time stamps: sampling is regular when every spacing
 #: ``d`` satisfies ``|d - median| <= IRREGULAR_RTOL * median``.
@@ -143,8 +141,8 @@ def nonfinite_count(values: np.ndarray) -> tuple[int, int]:
     if not np.issubdtype(values.dtype, np.inexact):
         return 0, -1
     count, first = 0, -1
-    for start in range(0, values.shape[0], CHUNK):
-        bad = ~np.isfinite(values[start : start + CHUNK])
+    for start, part in iter_chunks(values):
+        bad = ~np.isfinite(part)
         c = int(np.count_nonzero(bad))
         if c:
             if first < 0:
@@ -156,8 +154,8 @@ def nonfinite_count(values: np.ndarray) -> tuple[int, int]:
 def is_constant(values: np.ndarray) -> bool:
     """True when every sample equals the first; stops at the first chunk that varies."""
     v0 = values[0]
-    for start in range(0, values.shape[0], CHUNK):
-        if np.any(values[start : start + CHUNK] != v0):
+    for _, part in iter_chunks(values):
+        if np.any(part != v0):
             return False
     return True
 

@@ -28,7 +28,8 @@ from aetools.errors import (
     WavFormatError,
 )
 from aetools.io._path import check_file
-from aetools.io.validate import CHUNK, NanPolicy, check_nan_policy, validate_signal
+from aetools.io.chunks import CHUNK, release
+from aetools.io.validate import NanPolicy, check_nan_policy, validate_signal
 from aetools.signal import Signal
 
 log = logging.getLogger(__name__)
@@ -199,8 +200,10 @@ def _read_24bit(p: Path, info: WavInfo, channel: int) -> np.ndarray:
     for start in range(0, info.n_frames, CHUNK):
         stop = min(start + CHUNK, info.n_frames)
         b = buf[: stop - start]
-        b[:, 1:] = raw[start:stop, channel, :]
+        part = raw[start:stop]
+        b[:, 1:] = part[:, channel, :]
         out[start:stop] = b.view("<i4")[:, 0] >> 8
+        release(raw, part)
     del raw
     return out
 
