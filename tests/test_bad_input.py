@@ -123,7 +123,7 @@ CASES = [
         "nan",
         _text("nan.csv", "t,R\n0,1\n1,2\n2,nan\n3,4\n4,NaN\n5,1\n"),
         E.NonFiniteError,
-        ("2 NaN or infinite", "--nan-policy"),
+        ("the first of 2 NaN or infinite", "--nan-policy"),
         row=4,
         column="R",
     ),
@@ -270,6 +270,13 @@ CASES = [
         ("at sample 2", "1 NaN"),
     ),
     Case("npy_corrupt", _text("bad.npy", "not numpy"), E.UnsupportedFormatError, (".npy",)),
+    Case("npz_corrupt", _text("bad.npz", "not a zip"), E.UnsupportedFormatError, ("zip",)),
+    Case(
+        "wav_no_data_chunk",
+        _bytes("nodata.wav", wav_bytes(b"\x01\x00" * 4)[:36]),
+        E.WavFormatError,
+        ("no data chunk",),
+    ),
     Case(
         "npy_too_short",
         _npy("short.npy", np.array([1.0, 2.0])),

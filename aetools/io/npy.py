@@ -46,6 +46,9 @@ def _index(spec: str | int, n: int, path: Path, what: str) -> int:
 
 
 def _load_npy_file(p: Path, column, time_column, fs, nan_policy: NanPolicy) -> Signal:
+    with open(p, "rb") as fh:
+        if fh.read(6) != b"\x93NUMPY":
+            raise UnsupportedFormatError("not a .npy file (no NUMPY magic bytes)", path=p)
     try:
         arr = np.load(p, mmap_mode="r", allow_pickle=False)
     except (ValueError, OSError, EOFError) as exc:
@@ -100,6 +103,8 @@ def _scalar(a: np.ndarray) -> Any:
 
 
 def _load_npz_file(p: Path, column, time_column, fs, nan_policy: NanPolicy) -> Signal:
+    if not zipfile.is_zipfile(p):
+        raise UnsupportedFormatError("not a .npz file (not a zip archive)", path=p)
     try:
         npz = np.load(p, allow_pickle=False)
     except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:

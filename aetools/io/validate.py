@@ -39,6 +39,11 @@ IRREGULAR_RTOL = 1e-3
 MIN_SAMPLES = 3
 
 
+def _num(x) -> str:
+    """A sample value for a message: ``nan``, ``-inf``, ``1.5``, ``3`` (no numpy repr)."""
+    return repr(x.item()) if isinstance(x, np.generic) else repr(x)
+
+
 def _where(i: int, row_of: Callable[[int], int] | None) -> tuple[int | None, str]:
     """Location of sample ``i``: a file row for line-based files, else a sample index."""
     if row_of is not None:
@@ -95,7 +100,7 @@ def regular_time_axis(
         i = int(np.argmax(bad))
         row, at = _where(i, row_of)
         raise NonFiniteError(
-            f"time stamp {t[i]!r}{at} ({int(bad.sum())} non-finite time stamps); "
+            f"time stamp {_num(t[i])}{at} ({int(bad.sum())} non-finite time stamp(s)); "
             "time stamps must be finite",
             path=path,
             row=row,
@@ -110,7 +115,7 @@ def regular_time_axis(
         kind = "duplicate" if d[j] == 0 else "decreasing"
         row, at = _where(j + 1, row_of)
         raise TimeStampError(
-            f"{kind} time stamp {t[j + 1]!r}{at} after {t[j]!r}; "
+            f"{kind} time stamp {_num(t[j + 1])}{at} after {_num(t[j])}; "
             "time stamps must increase strictly",
             path=path,
             row=row,
@@ -123,9 +128,9 @@ def regular_time_axis(
         j = int(np.argmax(off))
         row, at = _where(j + 1, row_of)
         raise IrregularSamplingError(
-            f"irregular sampling{at}: spacing {d[j]!r} differs from the median spacing "
-            f"{med!r} by {dev[j] / med:.3g} (relative), more than the tolerance "
-            f"{IRREGULAR_RTOL:g}; {int(off.sum())} spacings are off",
+            f"irregular sampling{at}: spacing {d[j]:.6g} differs from the median spacing "
+            f"{med:.6g} by {dev[j] / med:.3g} (relative), more than the tolerance "
+            f"{IRREGULAR_RTOL:g}; {int(off.sum())} spacing(s) are off",
             path=path,
             row=row,
             column=column,
@@ -281,7 +286,8 @@ def validate_signal(
         if nan_policy == "raise":
             row, at = _where(first, row_of)
             raise NonFiniteError(
-                f"{arr[first]!r}{at}: {n_bad} NaN or infinite value(s) in {arr.shape[0]}; "
+                f"{_num(arr[first])}{at}, the first of {n_bad} NaN or infinite value(s) in "
+                f"{arr.shape[0]} samples; "
                 "use nan_policy 'drop' or 'interpolate' (CLI: --nan-policy) to accept them",
                 path=path,
                 row=row,
@@ -332,7 +338,7 @@ def validate_signal(
         )
     if is_constant(arr):
         raise ConstantSignalError(
-            f"the signal is constant ({arr[0]!r} in all {n} samples): it has no events",
+            f"the signal is constant ({_num(arr[0])} in all {n} samples): it has no events",
             path=path,
             column=column,
         )
