@@ -1,0 +1,67 @@
+"""AE signal type I-V from the signal alone (paper, "Summary of the model acoustic energy
+profiles"; ``docs/classifier.md``).
+
+>>> from aetools.classify import classify_signal
+>>> c = classify_signal(r_ae, dt=0.01)          # doctest: +SKIP
+>>> c.type, c.confidence, c.reason              # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import logging
+
+import pandas as pd
+from numpy.typing import ArrayLike
+
+from aetools.classify.decide import TYPE_NAMES, TYPES, Classification, decide, score_types
+from aetools.classify.features import compute_features
+
+logger = logging.getLogger(__name__)
+
+__all__ = [
+    "TYPES",
+    "TYPE_NAMES",
+    "Classification",
+    "classify_signal",
+    "compute_features",
+    "decide",
+    "score_types",
+]
+
+
+def classify_signal(
+    values: ArrayLike,
+    *,
+    dt: float = 1.0,
+    events: pd.DataFrame | None = None,
+    lle: float | None = None,
+) -> Classification:
+    """Classify an acoustic-energy signal R_AE(t) as AE type I-V or "unclassified".
+
+    Method: :func:`compute_features` (noise floor, quiescent fraction, bursts and cycles,
+    autocorrelation periodicity of the signal and of its envelope, cycle regularity, bursts
+    per cycle, envelope triangularity, trend) then the rule table of :func:`decide`
+    (``docs/classifier.md``). ``O(N log N)``.
+
+    Parameters
+    ----------
+    values
+        R_AE samples (non-negative acoustic energy; quiescent = near zero), uniformly sampled.
+    dt
+        Sampling interval; periods, durations and rates in the features are in its unit.
+    events
+        Optional max-to-min events of the signal (``aetools.events.extract_events``): adds
+        ``event_rate`` and ``events_per_cycle`` to the features (not used by the rules).
+    lle
+        Optional largest Lyapunov exponent: a positive value (chaos) halves the type V score,
+        a non-positive one the type II score (a physical tie-breaker).
+
+    Returns
+    -------
+    Classification
+        ``type``, ``confidence`` in [0, 1], ``features``, ``reason``, ``scores``.
+    """
+    feats = compute_features(values, dt=dt, events=events, lle=lle)
+    c = decide(feats)
+    logger.info("AE type %s (confidence %.2f): %s", c.type, c.confidence, c.reason)
+    return c
