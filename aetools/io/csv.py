@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import os
+import re
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -304,6 +305,14 @@ def load_csv(
         raise EmptyInputError("file is empty", path=p) from exc
     except (pd.errors.ParserError, ValueError, UnicodeError) as exc:
         msg = str(exc).replace("Error tokenizing data. C error: ", "").strip()
+        m = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", msg)
+        if m:
+            raise CsvFormatError(
+                f"{m[3]} fields where the first line has {m[1]} "
+                f"(delimiter {'whitespace' if sep == _WHITESPACE else repr(sep)})",
+                path=p,
+                row=int(m[2]),
+            ) from exc
         raise CsvFormatError(f"cannot parse as delimited text ({msg})", path=p) from exc
 
     # A trailing delimiter on every line makes an empty, unnamed last column: drop it.
