@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from aetools.errors import ColumnNotFoundError, ParameterError
 from aetools.io import load_csv, load_signal, validate_signal
@@ -172,3 +174,28 @@ def test_large_csv_roundtrip(tmp_path):
     sig = load_signal(p)
     np.testing.assert_array_equal(sig.values, v)
     assert sig.n == n and sig.dt == pytest.approx(1e-3, rel=1e-12)
+
+
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    values=st.lists(
+        st.floats(allow_nan=False, allow_infinity=False, width=64), min_size=3, max_size=40
+    ).filter(lambda v: len(set(v)) > 1),
+    sep=st.sampled_from([",", ";", "\t", " "]),
+    header=st.booleans(),
+    with_time=st.booleans(),
+)
+def test_roundtrip_property(tmp_path, values, sep, header, with_time):
+    """Any finite float64 column written with repr() reads back bit for bit."""
+    v = np.array(values)
+    cols = [np.arange(v.size) * 0.5, v] if with_time else [v]
+    names = ["t", "value"][-len(cols) :]
+    lines = [sep.join(names)] if header else []
+    lines += [sep.join(repr(float(c[i])) for c in cols) for i in range(v.size)]
+    p = tmp_path / "h.csv"
+    p.write_text("\n".join(lines) + "\n")
+    sig = load_signal(p)
+    np.testing.assert_array_equal(sig.values, v)
+    assert sig.dt == (0.5 if with_time else 1.0)

@@ -179,3 +179,13 @@ def test_iter_chunks_releases_pages_without_changing_data(tmp_path):
     np.testing.assert_array_equal(sig.values, x[:, 1])  # still readable after release
     starts = [s for s, _ in iter_chunks(np.arange(10), 4)]
     assert starts == [0, 4, 8]
+
+
+def test_24bit_conversion_across_chunk_boundaries(tmp_path, monkeypatch):
+    from aetools.io import wav
+
+    monkeypatch.setattr(wav, "CHUNK", 7)  # many chunks, last one partial
+    x = _ints(24, n=100, nch=3)
+    p = write_wav(tmp_path / "c.wav", x, 1000, bits=24)
+    for ch in range(3):
+        np.testing.assert_array_equal(load_wav(p, channel=ch).values, x[:, ch])
