@@ -66,111 +66,95 @@ _FLAG_FIRST_PARTIAL = 1
 _FLAG_LAST_PARTIAL = 2
 
 
-_BLOCK = 1 << 16  # samples per block; output capacity is checked once per block
+@numba.njit(cache=True, nogil=True)
+def _first_non_finite(x):  # pragma: no cover - compiled
+    for j in range(x.shape[0]):
+        w = np.float64(x[j])
+        if not (w - w == 0.0):
+            return j
+    return -1
 
 
 @numba.njit(cache=True, nogil=True)
-def _grow(buf: np.ndarray, k: int, need: int) -> np.ndarray:
-    """Return ``buf`` or a larger copy of its first ``k`` items with room for ``need`` more."""
-    if buf.shape[0] - k >= need:
-        return buf
-    new = np.empty(max(2 * buf.shape[0], k + need), dtype=buf.dtype)
-    new[:k] = buf[:k]
-    return new
+def _columns(x, i_max, i_min, dt, t0, t_max, t_min, size, duration, n_samples, r_max, r_min):
+    """Fill the derived output columns of the events ``(i_max, i_min)`` in one pass."""
+    for j in range(i_max.shape[0]):  # pragma: no cover - compiled
+        a = i_max[j]
+        b = i_min[j]
+        va = np.float64(x[a])
+        vb = np.float64(x[b])
+        t_max[j] = t0 + dt * np.float64(a)
+        t_min[j] = t0 + dt * np.float64(b)
+        size[j] = va - vb
+        duration[j] = dt * np.float64(b - a)
+        n_samples[j] = b - a
+        r_max[j] = va
+        r_min[j] = vb
 
 
 @numba.njit(cache=True, nogil=True)
-def _finish(x, imax, imin, k, acc, check_finite):  # pragma: no cover - compiled
-    """Trim the index buffers, gather R_max/R_min, find the first non-finite sample."""
-    bad = -1
-    if check_finite and not (acc == 0.0):
-        for j in range(x.shape[0]):
-            w = np.float64(x[j])
-            if not (w - w == 0.0):
-                bad = j
-                break
-    i_max = imax[:k].copy()
-    i_min = imin[:k].copy()
-    r_max = np.empty(k, dtype=np.float64)
-    r_min = np.empty(k, dtype=np.float64)
-    for j in range(k):
-        r_max[j] = np.float64(x[i_max[j]])
-        r_min[j] = np.float64(x[i_min[j]])
-    return i_max, i_min, r_max, r_min, bad
-
-
-@numba.njit(cache=True, nogil=True)
-def _kernel_strict(x, check_finite):  # pragma: no cover - compiled
+def _kernel_strict(x, check_finite, imax, imin, mask):  # pragma: no cover - compiled
     """``min_drop = 0``: branch-free scan of the sign of the last nonzero step.
 
     A maximum is the sample before a down-step that follows an up-step (or that is the first
     nonzero step: partial first event); a minimum is confirmed by an up-step after a down-step
     and sits at the end of the last down-step (the first sample of the minimum plateau).
-    Returns (i_max, i_min, r_max, r_min, flags, bad).
+
+    Two passes share this code: counting (``mask = 0``, ``imax``/``imin`` of length 1, every
+    store lands in slot 0) and filling (``mask = -1``, buffers of the counted length + 1, the
+    spare slot absorbing the unconditional store after the last event). Returns the event
+    count, flags (1: first event partial, 2: last event partial) and the finiteness
+    accumulator (0.0 unless a sample is NaN or inf).
     """
     n = x.shape[0]
-    cap = max(1024, min(n // 2 + 2, n // 16))
-    imax = np.empty(cap, dtype=np.int64)
-    imin = np.empty(cap, dtype=np.int64)
     k = 0
     acc = 0.0
     flags = 0
     if n == 0:
-        i_max, i_min, r_max, r_min, bad = _finish(x, imax, imin, 0, acc, False)
-        return i_max, i_min, r_max, r_min, flags, bad
+        return 0, flags, acc
     prev = np.float64(x[0])
     acc += prev - prev
     last = 0  # sign of the last nonzero step; 0 before the first one
     first_sign = 0
     idown = 0  # index reached by the last down-step
     pim = 0  # pending maximum
-    start = 1
-    while start < n:
-        stop = min(n, start + _BLOCK)
-        imax = _grow(imax, k, stop - start + 1)
-        imin = _grow(imin, k, stop - start + 1)
-        for i in range(start, stop):
-            v = np.float64(x[i])
-            if check_finite:
-                acc += v - v
-            up = np.int64(v > prev)
-            dn = np.int64(v < prev)
-            ismax = dn & np.int64(last >= 0)
-            ismin = up & np.int64(last < 0)
-            pim = pim + ((i - 1 - pim) & -ismax)
-            imax[k] = pim  # written every step, kept only when k advances
-            imin[k] = idown
-            k += ismin
-            idown = idown + ((i - idown) & -dn)
-            ch = up | dn
-            first_sign = first_sign + ((up - dn) & -(ch & np.int64(first_sign == 0)))
-            last = last + ((up - dn - last) & -ch)
-            prev = v
-        start = stop
+    for i in range(1, n):
+        v = np.float64(x[i])
+        if check_finite:
+            acc += v - v
+        up = np.int64(v > prev)
+        dn = np.int64(v < prev)
+        ismax = dn & np.int64(last >= 0)
+        ismin = up & np.int64(last < 0)
+        pim = pim + ((i - 1 - pim) & -ismax)
+        imax[k & mask] = pim  # written every step, kept only when k advances
+        imin[k & mask] = idown
+        k += ismin
+        idown = idown + ((i - idown) & -dn)
+        ch = up | dn
+        first_sign = first_sign + ((up - dn) & -(ch & np.int64(first_sign == 0)))
+        last = last + ((up - dn - last) & -ch)
+        prev = v
     if first_sign < 0:
         flags |= 1
     if last < 0:  # still descending at the end: partial last event
-        imax[k] = pim
-        imin[k] = idown
+        imax[k & mask] = pim
+        imin[k & mask] = idown
         k += 1
         flags |= 2
-    i_max, i_min, r_max, r_min, bad = _finish(x, imax, imin, k, acc, check_finite)
-    return i_max, i_min, r_max, r_min, flags, bad
+    return k, flags, acc
 
 
 @numba.njit(cache=True, nogil=True)
-def _kernel_hysteresis(x, h, check_finite):  # pragma: no cover - compiled
-    """Any ``min_drop = h >= 0``: zig-zag state machine. Same returns as ``_kernel_strict``."""
+def _kernel_hysteresis(x, h, check_finite, imax, imin, mask):  # pragma: no cover - compiled
+    """Any ``min_drop = h >= 0``: zig-zag state machine. Same passes and returns as
+    ``_kernel_strict``."""
     n = x.shape[0]
-    cap = max(1024, min(n // 2 + 2, n // 16))
-    imax = np.empty(cap, dtype=np.int64)
-    imin = np.empty(cap, dtype=np.int64)
     k = 0
     acc = 0.0
     flags = 0
     if n == 0:
-        i_max, i_min, r_max, r_min, bad = _finish(x, imax, imin, 0, acc, False)
-        return i_max, i_min, r_max, r_min, flags, bad
+        return 0, flags, acc
 
     # Undetermined start: running max (last sample of its value) and running min (first
     # sample of its value) until a drop or a rise of at least h fires.
@@ -202,48 +186,39 @@ def _kernel_hysteresis(x, h, check_finite):  # pragma: no cover - compiled
             ibig = i
             break
         i += 1
-    start = i + 1
     if i >= n:
-        i_max, i_min, r_max, r_min, bad = _finish(x, imax, imin, 0, acc, check_finite)
-        return i_max, i_min, r_max, r_min, 0, bad
+        return 0, 0, acc
 
-    while start < n:
-        stop = min(n, start + _BLOCK)
-        imax = _grow(imax, k, stop - start + 1)
-        imin = _grow(imin, k, stop - start + 1)
-        for i in range(start, stop):
-            v = np.float64(x[i])
-            if check_finite:
-                acc += v - v
-            if falling:
-                if v < small:
-                    small = v
-                    ismall = i
-                elif v - small >= h and v > small:
-                    imax[k] = ibig
-                    imin[k] = ismall
-                    k += 1
-                    big = v
-                    ibig = i
-                    falling = False
-            else:
-                if v >= big:
-                    big = v
-                    ibig = i
-                elif big - v >= h and v < big:
-                    small = v
-                    ismall = i
-                    falling = True
-        start = stop
+    start = i + 1
+    for i in range(start, n):
+        v = np.float64(x[i])
+        if check_finite:
+            acc += v - v
+        if falling:
+            if v < small:
+                small = v
+                ismall = i
+            elif v - small >= h and v > small:
+                imax[k & mask] = ibig
+                imin[k & mask] = ismall
+                k += 1
+                big = v
+                ibig = i
+                falling = False
+        else:
+            if v >= big:
+                big = v
+                ibig = i
+            elif big - v >= h and v < big:
+                small = v
+                ismall = i
+                falling = True
     if falling:  # still descending at the end: partial last event
-        imax = _grow(imax, k, 1)
-        imin = _grow(imin, k, 1)
-        imax[k] = ibig
-        imin[k] = ismall
+        imax[k & mask] = ibig
+        imin[k & mask] = ismall
         k += 1
         flags |= 2
-    i_max, i_min, r_max, r_min, bad = _finish(x, imax, imin, k, acc, check_finite)
-    return i_max, i_min, r_max, r_min, flags, bad
+    return k, flags, acc
 
 
 def _as_samples(values: Any) -> np.ndarray:
@@ -358,36 +333,35 @@ def extract_events(
     h = _check_float("min_drop", min_drop, positive=False)
 
     x = _as_samples(values)
+    # Pass 1 counts (and checks finiteness), pass 2 fills arrays of the exact size, allocated
+    # by numpy so nothing is grown, copied or trimmed.
     check = x.dtype.kind == "f"
-    if h == 0.0 and not _force_hysteresis:
-        imax, imin, rmax, rmin, flags, bad = _kernel_strict(x, check)
+    strict = h == 0.0 and not _force_hysteresis
+    dummy = np.empty(1, dtype=np.int64)
+    if strict:
+        k, flags, acc = _kernel_strict(x, check, dummy, dummy, 0)
     else:
-        imax, imin, rmax, rmin, flags, bad = _kernel_hysteresis(x, h, check)
-    if bad >= 0:
+        k, flags, acc = _kernel_hysteresis(x, h, check, dummy, dummy, 0)
+    if acc != 0.0:
+        bad = _first_non_finite(x)
         raise NonFiniteError(f"non-finite sample {x[bad]!r} at index {bad}", row=int(bad))
-
+    buf_max = np.empty(k + 1, dtype=np.int64)
+    buf_min = np.empty(k + 1, dtype=np.int64)
+    if k and strict:
+        _kernel_strict(x, False, buf_max, buf_min, -1)
+    elif k:
+        _kernel_hysteresis(x, h, False, buf_max, buf_min, -1)
     partial_first = bool(flags & _FLAG_FIRST_PARTIAL)
     partial_last = bool(flags & _FLAG_LAST_PARTIAL)
+    lo, hi = 0, k
     if not include_partial:
         lo = 1 if partial_first else 0
-        hi = imax.shape[0] - (1 if partial_last else 0)
-        imax, imin, rmax, rmin = imax[lo:hi], imin[lo:hi], rmax[lo:hi], rmin[lo:hi]
-
-    n_samples = imin - imax
-    df = pd.DataFrame(
-        {
-            "i_max": imax,
-            "i_min": imin,
-            "t_max": t0 + dt * imax.astype(np.float64),
-            "t_min": t0 + dt * imin.astype(np.float64),
-            "size": rmax - rmin,
-            "duration": dt * n_samples.astype(np.float64),
-            "n_samples": n_samples,
-            "R_max": rmax,
-            "R_min": rmin,
-        },
-        columns=list(EVENT_COLUMNS),
-    )
+        hi = max(lo, k - (1 if partial_last else 0))
+    cols = {"i_max": buf_max[lo:hi], "i_min": buf_min[lo:hi]}
+    for name in EVENT_COLUMNS[2:]:
+        cols[name] = np.empty(hi - lo, dtype=np.int64 if name == "n_samples" else np.float64)
+    _columns(x, cols["i_max"], cols["i_min"], dt, t0, *(cols[c] for c in EVENT_COLUMNS[2:]))
+    df = pd.DataFrame(cols, columns=list(EVENT_COLUMNS), copy=False)
     df.attrs.update(
         dt=dt,
         t0=t0,
