@@ -34,6 +34,7 @@ import warnings
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
@@ -289,6 +290,7 @@ def false_nearest_neighbours(
     atol: float = 2.0,
     n_points: int = FNN_POINTS,
     seed: int = 0,
+    stop_below: float | None = None,
 ) -> np.ndarray:
     """Fraction of false nearest neighbours for ``m = 1 .. max_dim`` (Kennel et al. 1992).
 
@@ -296,16 +298,19 @@ def false_nearest_neighbours(
     ``min_tsep``) is false when adding the next delay coordinate separates them:
     ``|x_{i+m lag} - x_{j+m lag}| / R_m > rtol`` (criterion 1) or
     ``R_{m+1} / R_A > atol`` with ``R_A`` the standard deviation of the series (criterion 2).
-    ``n_points`` seeded random reference points are tested (all if fewer).
+    ``n_points`` seeded random reference points are tested (all if fewer). With
+    ``stop_below``, dimensions after the first whose fraction is below it are not computed
+    (NaN).
     """
     x = _as_series(x)
     rng = np.random.default_rng(seed)
     ra = float(np.std(x))
-    out = np.empty(max_dim)
+    out = np.full(max_dim, np.nan)
     for m in range(1, max_dim + 1):
+        if stop_below is not None and m > 1 and out[m - 2] < stop_below:
+            break
         n_vec = x.size - m * lag  # vectors that have an (m+1)-th coordinate
         if n_vec <= 2 * min_tsep + 2:
-            out[m - 1 :] = np.nan
             break
         emb = delay_embedding(x, m, lag)[:n_vec]
         tree = cKDTree(emb)
@@ -335,7 +340,9 @@ def estimate_emb_dim(
     """Embedding dimension: the smallest ``m`` whose false-nearest-neighbour fraction is below
     ``threshold`` (1 %); if none is, the ``m`` after which the fraction stops falling by more
     than 10 % of its value (noise keeps FNN finite), capped at ``max_dim``. At least 2."""
-    fnn = false_nearest_neighbours(x, lag, max_dim, min_tsep=min_tsep, seed=seed)
+    fnn = false_nearest_neighbours(
+        x, lag, max_dim, min_tsep=min_tsep, seed=seed, stop_below=threshold
+    )
     ok = np.nonzero(fnn < threshold)[0]
     if ok.size:
         return max(2, int(ok[0]) + 1)
@@ -351,25 +358,51 @@ def estimate_emb_dim(
 # --------------------------------------------------------------------------------------------
 
 
+@numba.njit(cache=True, nogil=True)
+def _divergence_kernel(x, lag, emb_dim, ref, nn, trajectory_len, floor):  # pragma: no cover
+    total = np.zeros(trajectory_len)
+    count = np.zeros(trajectory_len, dtype=np.int64)
+    log_floor = math.log(floor) if floor > 0 else -np.inf
+    for p in range(ref.size):
+        i = ref[p]
+        j = nn[p]
+        for k in range(trajectory_len):
+            d2 = 0.0
+            for c in range(emb_dim):
+                diff = x[i + k + c * lag] - x[j + k + c * lag]
+                d2 += diff * diff
+            if d2 > 0.0:
+                ld = 0.5 * math.log(d2)
+                total[k] += ld if ld > log_floor else log_floor
+                count[k] += 1
+    out = np.empty(trajectory_len)
+    for k in range(trajectory_len):
+        out[k] = total[k] / count[k] if count[k] > 0 else -np.inf
+    return out
+
+
 def divergence_curve(
-    emb: np.ndarray,
+    x: np.ndarray,
+    emb_dim: int,
+    lag: int,
     ref: np.ndarray,
     nn: np.ndarray,
     trajectory_len: int,
     floor: float = 0.0,
 ) -> np.ndarray:
-    """Mean log distance ``d(k)``, ``k = 0 .. trajectory_len - 1``, of the pairs
-    ``(ref, nn)`` (Rosenstein et al. 1993, Eq. 10). Pairs at zero distance are left out of
-    the mean at that ``k`` (as in ``nolds.lyap_r``); an all-zero step gives ``-inf``.
-    Positive distances below ``floor`` (rounding noise, e.g. an exactly periodic series
-    sampled at an integer period) are raised to ``floor``."""
-    out = np.empty(trajectory_len)
-    for k in range(trajectory_len):
-        diff = emb[ref + k] - emb[nn + k]
-        d = np.sqrt(np.einsum("ij,ij->i", diff, diff))
-        d = np.maximum(d[d > 0], floor)
-        out[k] = np.mean(np.log(d)) if d.size else -np.inf
-    return out
+    """Mean log distance ``d(k)``, ``k = 0 .. trajectory_len - 1``, of the delay-vector pairs
+    ``(ref, nn)`` of the series ``x`` (Rosenstein et al. 1993, Eq. 10). Pairs at zero
+    distance are left out of the mean at that ``k`` (as in ``nolds.lyap_r``); an all-zero
+    step gives ``-inf``. Positive distances below ``floor`` (rounding noise, e.g. an exactly
+    periodic series sampled at an integer period) are raised to ``floor``. Compiled loop:
+    ``O(n_pairs trajectory_len emb_dim)`` time, ``O(trajectory_len)`` memory."""
+    x = np.ascontiguousarray(x, dtype=np.float64)
+    ref = np.ascontiguousarray(ref, dtype=np.int64)
+    nn = np.ascontiguousarray(nn, dtype=np.int64)
+    last = (trajectory_len - 1) + (emb_dim - 1) * lag
+    if ref.size and max(int(ref.max()), int(nn.max())) + last >= x.size:
+        raise ParameterError("a pair cannot be followed for trajectory_len steps")
+    return _divergence_kernel(x, int(lag), int(emb_dim), ref, nn, int(trajectory_len), float(floor))
 
 
 def _linfit(k: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
@@ -393,8 +426,9 @@ def find_linear_range(
        set by the attractor size.
     2. Local slopes ``s(k)``: least-squares slopes over sliding windows of ``w`` points,
        ``w = max(3, k_sat / 10)``.
-    3. The linear range is the longest run of consecutive windows whose local slopes all lie
-       within ``+-tol`` (10 %) of the run's median slope and are positive; the initial
+    3. The linear range is the longest run of consecutive windows whose local slopes are
+       positive and all lie within ``+-tol`` (10 %) of the run's midrange
+       (``max / min <= (1 + tol) / (1 - tol)``); the initial
        transient (neighbour pairs not yet aligned with the unstable direction) and the bend
        have different slopes and fall outside it.
 
@@ -425,22 +459,24 @@ def find_linear_range(
     denom = float(np.sum(kk**2))
     windows = np.lib.stride_tricks.sliding_window_view(y[:n], w)
     s = windows @ kk / denom
-    ns = s.size
-    # subsample candidate runs on a grid of at most ~200 starts for O(200^2) work
-    step = max(1, ns // 200)
+    # longest run [a, b) of positive slopes with max/min <= (1 + tol) / (1 - tol), i.e. all
+    # within +-tol of the run's midrange; max/min grows with b, so for each a the longest
+    # valid run ends where the running ratio first exceeds the bound
+    ratio_max = (1.0 + tol) / (1.0 - tol)
     best: tuple[int, int] | None = None
     best_len = 0
-    for a in range(0, ns, step):
-        for b in range(ns, a, -step):
-            if b - a <= best_len:
-                break
-            seg = s[a:b]
-            med = float(np.median(seg))
-            if med <= 0:
-                continue
-            if np.all(np.abs(seg - med) <= tol * med):
-                best, best_len = (a, b), b - a
-                break
+    for a in range(s.size):
+        if s.size - a <= best_len:
+            break
+        if s[a] <= 0:
+            continue
+        seg = s[a:]
+        lo = np.minimum.accumulate(seg)
+        hi = np.maximum.accumulate(seg)
+        ok = (lo > 0) & (hi <= ratio_max * lo)
+        length_ok = int(np.argmin(ok)) if not ok.all() else seg.size
+        if length_ok > best_len:
+            best, best_len = (a, a + length_ok), length_ok
     if best is None:
         return None
     k_start, k_stop = best[0], best[1] - 1 + w
@@ -576,7 +612,7 @@ def largest_lyapunov_exponent(
 
     while True:
         keep = np.maximum(ref, nn) < m_vec - length + 1
-        curve = divergence_curve(emb, ref[keep], nn[keep], length, floor=floor)
+        curve = divergence_curve(x, emb_dim, lag, ref[keep], nn[keep], length, floor=floor)
         rng_fit = fit_range if fit_range is not None else find_linear_range(curve)
         if not adaptive or length >= cap:
             break
