@@ -132,6 +132,16 @@ def discrete_moments(a, lo, hi):
     return logz, llo + mz, var
 
 
+def piece_log_norm(a, lo, hi, discrete: bool):
+    """``log Z`` only (cheaper than :func:`piece_moments` for continuous pieces)."""
+    if discrete:
+        return discrete_moments(a, lo, hi)[0]
+    a = np.clip(np.asarray(a, dtype=float), -A_LIMIT, A_LIMIT)
+    llo = np.log(np.asarray(lo, dtype=float))
+    L = np.log(np.asarray(hi, dtype=float)) - llo
+    return (1.0 - a) * llo + np.log(L) + log_expm1_ratio((1.0 - a) * L)
+
+
 def piece_moments(a, lo, hi, discrete: bool):
     """Dispatch to :func:`continuous_moments` or :func:`discrete_moments`."""
     if discrete:
@@ -164,3 +174,35 @@ def trunc_ppf(u, a, lo, hi):
     else:
         y = np.log1p(u * np.expm1(t)) / (1.0 - a)
     return np.clip(lo * np.exp(y), lo, hi)
+
+
+def discrete_cdf(k, a: float, kmin: float, kmax: float) -> np.ndarray:
+    """CDF ``P(K <= k)`` of ``k**-a`` on the integers ``kmin..kmax`` for many ``k`` at once.
+
+    The first ``_M0`` integers are summed directly (one cumulative sum shared by all ``k``); the
+    rest by Euler-Maclaurin, so the cost does not grow with ``kmax - kmin``.
+    """
+    k = np.floor(np.clip(np.asarray(k, dtype=float), kmin, kmax))
+    a = float(np.clip(a, -A_LIMIT, A_LIMIT))
+    llo = np.log(kmin)
+    head = kmin + np.arange(min(_M0, int(kmax - kmin) + 1), dtype=float)
+    cw = np.cumsum(np.exp(-a * (np.log(head) - llo)))
+
+    def partial(kk):
+        kk = np.asarray(kk, dtype=float)
+        inhead = kk < kmin + head.size
+        idx = np.clip((kk - kmin).astype(np.int64), 0, head.size - 1)
+        out = cw[idx]
+        if head.size == _M0 and np.any(~inhead):
+            k0 = kmin + _M0
+            kt = np.where(inhead, k0 + 1.0, np.maximum(kk, k0 + 1.0))
+            lz, _, _ = continuous_moments(a, k0, kt)
+            integ = np.exp(lz + a * llo)
+            f0 = np.exp(-a * (np.log(k0) - llo))
+            ft = np.exp(-a * (np.log(kt) - llo))
+            tail = integ + 0.5 * (f0 + ft) + (-a * ft / kt + a * f0 / k0) / 12.0
+            tail = np.where(kk == k0, f0, tail)
+            out = np.where(inhead, out, cw[-1] + tail)
+        return out
+
+    return partial(k) / partial(np.array(kmax))

@@ -279,7 +279,7 @@ def power_law_cdf(x, alpha: float, xmin: float, xmax: float, discrete: bool = Fa
         return 1.0 - (np.maximum(x, xmin) / xmin) ** (1.0 - alpha)
     k = np.floor(np.clip(x, xmin, xmax if np.isfinite(xmax) else np.max(x)))
     if np.isfinite(xmax):
-        lz_part, _, _ = piece_moments(alpha, xmin, k, True)
-        lz_all, _, _ = piece_moments(alpha, xmin, xmax, True)
-        return np.exp(lz_part - lz_all)
+        from aetools.fits._family import discrete_cdf
+
+        return discrete_cdf(k, alpha, xmin, xmax)
     return 1.0 - special.zeta(alpha, k + 1.0) / special.zeta(alpha, xmin)

@@ -1,0 +1,328 @@
+"""Single versus two-stage power law on a common range: LRT, AIC/BIC and goodness of fit.
+
+Both models are fitted by maximum likelihood on the same data in ``[xmin, xmax]``: the bounded
+single power law (1 parameter) and the broken power law (3 parameters: alpha1, alpha2, x*).
+The single law is nested in the broken one (alpha1 = alpha2), but the crossover is not
+identified under the null, so the likelihood-ratio statistic ``LR = 2 (l_broken - l_single)``
+does not follow a chi-square law. Its p-value is calibrated by a parametric bootstrap: ``n_boot``
+samples of size n are drawn from the fitted single law, both models are refitted to each
+(including the profile search of x*) and ``p = (1 + #{LR_b >= LR}) / (1 + n_boot)``.
+
+Decision rule: **two-stage** when ``p < level`` (default 0.05), otherwise **single**. AIC
+(``2k - 2l``) and BIC (``k log n - 2l``) are reported beside it but do not decide.
+
+Goodness of fit of the chosen model: the KS distance D of the data to the fitted model, with
+the p-value ``P(D_b >= D)`` from a parametric bootstrap that refits the model to each synthetic
+sample on the same range (so the p-value accounts for the fitted parameters, as in Clauset,
+Shalizi & Newman 2009, section 4.1, but with the range held fixed). A small p (< 0.1, CSN's
+threshold) means the model is rejected as a description of the data.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from aetools.errors import FitError, ParameterError
+from aetools.fits.broken import (
+    BrokenPowerLawFit,
+    broken_cdf,
+    broken_max_loglik_many,
+    fit_broken_power_law,
+)
+from aetools.fits.powerlaw_mle import (
+    PowerLawFit,
+    alpha_from_mean_log,
+    bounded_loglik,
+    fit_power_law,
+    in_range,
+    plain,
+    power_law_cdf,
+)
+from aetools.fits.range_selection import ks_from_sorted
+from aetools.fits.sampling import sample_broken_power_law, sample_power_law
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass
+class ModelComparison:
+    """Outcome of :func:`compare_single_broken`.
+
+    Attributes
+    ----------
+    preferred
+        ``"single"`` or ``"two-stage"`` by the decision rule.
+    lr_statistic, p_value, n_boot, level
+        LR statistic, its bootstrap p-value (from ``n_boot`` valid resamples) and the level.
+    aic_single, aic_broken, bic_single, bic_broken
+        Information criteria (smaller is better).
+    gof_ks, gof_p, gof_n_boot
+        KS distance of the preferred model and its bootstrap goodness-of-fit p-value
+        (NaN when ``gof_n_boot = 0``).
+    decision_rule
+        The rule in words.
+    """
+
+    preferred: str
+    lr_statistic: float
+    p_value: float
+    n_boot: int
+    level: float
+    aic_single: float
+    aic_broken: float
+    bic_single: float
+    bic_broken: float
+    gof_ks: float
+    gof_p: float
+    gof_n_boot: int
+    decision_rule: str
+
+    def to_dict(self) -> dict:
+        return plain(asdict(self))
+
+
+def _aic(ll: float, k: int) -> float:
+    return 2.0 * k - 2.0 * ll
+
+
+def _bic(ll: float, k: int, n: int) -> float:
+    return k * math.log(n) - 2.0 * ll
+
+
+def ks_single(xs_sorted: np.ndarray, fit: PowerLawFit) -> float:
+    """KS distance of sorted in-range data to a single power-law fit."""
+    return ks_from_sorted(
+        xs_sorted,
+        lambda v: power_law_cdf(v, fit.alpha, fit.xmin, fit.xmax, fit.discrete),
+        discrete=fit.discrete,
+    )
+
+
+def ks_broken(xs_sorted: np.ndarray, fit: BrokenPowerLawFit) -> float:
+    """KS distance of sorted in-range data to a broken power-law fit."""
+    return ks_from_sorted(
+        xs_sorted,
+        lambda v: broken_cdf(
+            v, fit.alpha1, fit.alpha2, fit.xbreak, fit.xmin, fit.xmax, fit.discrete
+        ),
+        discrete=fit.discrete,
+    )
+
+
+def lr_pvalue(
+    single: PowerLawFit,
+    lr: float,
+    *,
+    n_boot: int = 100,
+    seed: int = 0,
+    resolution: int = 20,
+    min_stage: int = 20,
+    progress: bool = False,
+) -> tuple[float, int]:
+    """Parametric-bootstrap p-value of the LR statistic under the fitted single law.
+
+    Resamples are processed in chunks of 25, each chunk's profile likelihoods in one vectorised
+    solve. Returns ``(p, n_valid)``.
+    """
+    rng = np.random.default_rng(seed)
+    chunk = 25
+    lrs = []
+    with tqdm(total=n_boot, desc="LRT bootstrap", disable=not progress, leave=False) as bar:
+        for start in range(0, n_boot, chunk):
+            m = min(chunk, n_boot - start)
+            xb = sample_power_law(
+                m * single.n,
+                single.alpha,
+                single.xmin,
+                single.xmax,
+                discrete=single.discrete,
+                seed=rng,
+            ).reshape(m, single.n)
+            Y = np.sort(np.log(xb), axis=1)
+            ll1 = bounded_loglik(
+                alpha_from_mean_log(Y.mean(axis=1), single.xmin, single.xmax, single.discrete),
+                Y.sum(axis=1),
+                single.n,
+                single.xmin,
+                single.xmax,
+                single.discrete,
+            )
+            ll2 = broken_max_loglik_many(
+                Y,
+                single.xmin,
+                single.xmax,
+                single.discrete,
+                resolution=resolution,
+                min_stage=min_stage,
+                a0=single.alpha,
+            )
+            lrs.append(2.0 * (ll2 - ll1))
+            bar.update(m)
+    lrs = np.concatenate(lrs) if lrs else np.empty(0)
+    lrs = lrs[np.isfinite(lrs)]
+    if lrs.size == 0:
+        return float("nan"), 0
+    return (1.0 + np.sum(lrs >= lr - 1e-9)) / (1.0 + lrs.size), int(lrs.size)
+
+
+def gof_pvalue(
+    x: np.ndarray,
+    fit: PowerLawFit | BrokenPowerLawFit,
+    *,
+    n_boot: int = 100,
+    seed: int = 0,
+    resolution: int = 20,
+    min_stage: int = 20,
+    progress: bool = False,
+) -> tuple[float, float]:
+    """KS distance of ``x`` to ``fit`` and its parametric-bootstrap p-value (refit each time).
+
+    Returns ``(D, p)``; ``p`` is NaN when ``n_boot = 0``.
+    """
+    xs = np.sort(in_range(x, fit.xmin, fit.xmax))
+    broken = isinstance(fit, BrokenPowerLawFit)
+    d_obs = ks_broken(xs, fit) if broken else ks_single(xs, fit)
+    if n_boot <= 0:
+        return d_obs, float("nan")
+    rng = np.random.default_rng(seed)
+    exceed = valid = 0
+    for _ in tqdm(range(n_boot), desc="GOF bootstrap", disable=not progress, leave=False):
+        try:
+            if broken:
+                xb = np.sort(
+                    sample_broken_power_law(
+                        fit.n,
+                        fit.alpha1,
+                        fit.alpha2,
+                        fit.xbreak,
+                        fit.xmin,
+                        fit.xmax,
+                        discrete=fit.discrete,
+                        seed=rng,
+                    )
+                )
+                fb = fit_broken_power_law(
+                    xb,
+                    fit.xmin,
+                    fit.xmax,
+                    discrete=fit.discrete,
+                    resolution=resolution,
+                    min_stage=min_stage,
+                )
+                d = ks_broken(xb, fb)
+            else:
+                xb = np.sort(
+                    sample_power_law(
+                        fit.n, fit.alpha, fit.xmin, fit.xmax, discrete=fit.discrete, seed=rng
+                    )
+                )
+                d = ks_single(xb, fit_power_law(xb, fit.xmin, fit.xmax, discrete=fit.discrete))
+        except FitError as exc:
+            logger.debug("GOF bootstrap resample skipped: %s", exc)
+            continue
+        valid += 1
+        exceed += int(d >= d_obs)
+    return d_obs, (float("nan") if valid == 0 else exceed / valid)
+
+
+def compare_single_broken(
+    x: np.ndarray,
+    xmin: float,
+    xmax: float,
+    *,
+    discrete: bool = False,
+    n_boot: int = 100,
+    gof_n_boot: int | None = None,
+    seed: int = 0,
+    level: float = 0.05,
+    resolution: int = 20,
+    min_stage: int = 20,
+    progress: bool = False,
+) -> tuple[ModelComparison, PowerLawFit, BrokenPowerLawFit]:
+    """Fit both models on ``[xmin, xmax]`` and decide between them (see module docstring).
+
+    Parameters
+    ----------
+    x
+        Data; values outside the range are ignored.
+    xmin, xmax
+        The common, bounded range.
+    discrete
+        Integer support.
+    n_boot
+        Parametric-bootstrap samples for the LRT p-value (each refits both models; the p-value
+        cannot be smaller than ``1 / (n_boot + 1)``).
+    gof_n_boot
+        Bootstrap samples for the goodness-of-fit p-value of the preferred model (default:
+        ``n_boot``; 0 skips it).
+    seed
+        Seed of both bootstraps.
+    level
+        Significance level of the LRT.
+    resolution, min_stage
+        Passed to :func:`fit_broken_power_law` (the same values in every refit).
+    progress
+        Show tqdm progress bars.
+
+    Returns
+    -------
+    (ModelComparison, PowerLawFit, BrokenPowerLawFit)
+    """
+    if not 0 < level < 1:
+        raise ParameterError(f"level must be in (0, 1), got {level}")
+    if n_boot < 0:
+        raise ParameterError(f"n_boot must be >= 0, got {n_boot}")
+    gof_n_boot = n_boot if gof_n_boot is None else gof_n_boot
+    single = fit_power_law(x, xmin, xmax, discrete=discrete)
+    broken = fit_broken_power_law(
+        x, xmin, xmax, discrete=discrete, resolution=resolution, min_stage=min_stage
+    )
+    lr = max(0.0, 2.0 * (broken.loglik - single.loglik))
+    if n_boot > 0:
+        p, nb = lr_pvalue(
+            single,
+            lr,
+            n_boot=n_boot,
+            seed=seed,
+            resolution=resolution,
+            min_stage=min_stage,
+            progress=progress,
+        )
+    else:
+        p, nb = float("nan"), 0
+    two = bool(np.isfinite(p) and p < level)
+    xs = np.sort(in_range(x, xmin, xmax))
+    single.ks = ks_single(xs, single)
+    broken.ks = ks_broken(xs, broken)
+    chosen = broken if two else single
+    d, gp = gof_pvalue(
+        x,
+        chosen,
+        n_boot=gof_n_boot,
+        seed=seed + 1,
+        resolution=resolution,
+        min_stage=min_stage,
+        progress=progress,
+    )
+    n = single.n
+    comp = ModelComparison(
+        preferred="two-stage" if two else "single",
+        lr_statistic=lr,
+        p_value=p,
+        n_boot=nb,
+        level=level,
+        aic_single=_aic(single.loglik, 1),
+        aic_broken=_aic(broken.loglik, 3),
+        bic_single=_bic(single.loglik, 1, n),
+        bic_broken=_bic(broken.loglik, 3, n),
+        gof_ks=d,
+        gof_p=gp,
+        gof_n_boot=gof_n_boot,
+        decision_rule=f"two-stage if the parametric-bootstrap LRT p-value < {level:g}",
+    )
+    return comp, single, broken
