@@ -389,3 +389,18 @@ def test_constant_check_is_chunked_and_exact():
         validate_signal(x)
     x[-1] = 1  # the only variation, in the last partial chunk
     assert validate_signal(x).n == x.size
+
+
+def test_late_non_numeric_cell_in_large_file_no_pandas_warning(tmp_path):
+    """pandas parses big files in chunks and warns about mixed types; we report the cell."""
+    import warnings
+
+    lines = ["t,R"] + [f"{i},{i % 7}" for i in range(400_000)]
+    lines[390_001] = "390000,oops"
+    p = tmp_path / "big.csv"
+    p.write_text("\n".join(lines) + "\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(E.NonNumericError) as info:
+            load_signal(p)
+    assert info.value.row == 390_002 and "'oops'" in str(info.value)

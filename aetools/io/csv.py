@@ -11,6 +11,7 @@ from __future__ import annotations
 import logging
 import os
 import re
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -300,7 +301,10 @@ def load_csv(
     if sep != _WHITESPACE:
         kwargs["skipinitialspace"] = True
     try:
-        df = pd.read_csv(p, **kwargs)
+        with warnings.catch_warnings():
+            # Mixed types in a column are found and reported cell by cell in _to_float.
+            warnings.simplefilter("ignore", pd.errors.DtypeWarning)
+            df = pd.read_csv(p, **kwargs)
     except pd.errors.EmptyDataError as exc:
         raise EmptyInputError("file is empty", path=p) from exc
     except (pd.errors.ParserError, ValueError, UnicodeError) as exc:
