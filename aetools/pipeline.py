@@ -134,7 +134,7 @@ def analyze(
     AnalysisResult
         With ``to_dict()`` giving the JSON document (``docs/json-schema.md``).
     """
-    from aetools.io import load_signal
+    from aetools.io import load_signal, validate_signal
 
     if min_drop < 0 or not np.isfinite(min_drop):
         raise ParameterError(f"min_drop must be a finite number >= 0, got {min_drop}")
@@ -143,7 +143,7 @@ def analyze(
     timings: dict[str, float] = {}
     t = time.perf_counter()
     if isinstance(source, Signal):
-        signal = source
+        signal = validate_signal(source, nan_policy=nan_policy)
     else:
         signal = load_signal(
             source,

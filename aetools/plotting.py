@@ -44,12 +44,17 @@ def _save(fig: Any, out: Path) -> None:
         fig.savefig(tmp, dpi=130, bbox_inches="tight", format=out.suffix.lower().lstrip("."))
 
 
+def _time_label(d: dict[str, Any]) -> str:
+    tu = d["signal"]["source"].get("time_unit", "s")
+    return {"s": "s", "samples": "samples"}.get(tu, "time units")
+
+
 def _draw_signal(ax: Any, d: dict[str, Any]) -> None:
     ex = d["signal_excerpt"]
     v = np.asarray(ex["values"], dtype=float)
     t = ex["t0"] + ex["dt"] * np.arange(v.size)
     ax.plot(t, v, lw=0.6, color="k")
-    unit = "samples" if d["signal"]["source"].get("time_unit") == "samples" else "s"
+    unit = _time_label(d)
     n = d["signal"]["n_samples"]
     ax.set_xlabel(f"t ({unit})")
     ax.set_ylabel("R")
@@ -142,7 +147,7 @@ def plot_analysis_dict(d: dict[str, Any], out: str | os.PathLike[str]) -> Path:
     width = 6 // (n_panels - 1)
     axes = [fig.add_subplot(gs[1, i * width : (i + 1) * width]) for i in range(n_panels - 1)]
     _draw_signal(ax_sig, d)
-    unit = "samples" if d["signal"]["source"].get("time_unit") == "samples" else "s"
+    unit = _time_label(d)
     if d["events"]["count"]:
         _draw_distribution(axes[0], d["size_distribution"], "dR", plot_data.get("size"))
         _draw_distribution(axes[1], d["duration_distribution"], "T", plot_data.get("duration"))

@@ -44,7 +44,7 @@ def format_summary(result: AnalysisResult, *, tables: bool = True) -> str:
     """
     s = result.signal
     src = s.source
-    unit = "samples" if src.get("time_unit") == "samples" else "s"
+    unit = s.time_label
     name = src.get("path", "<array>")
     what = []
     if src.get("column") is not None:
@@ -90,7 +90,7 @@ def format_summary(result: AnalysisResult, *, tables: bool = True) -> str:
     if result.lyapunov is not None:
         ly = result.lyapunov
         lines.append("")
-        per = "s" if unit == "s" else "sample"
+        per = {"s": "s", "samples": "sample"}.get(unit, "time unit")
         text = (
             f"  LLE (time series, Rosenstein): {_g(ly.lle)} per {per}"
             f" (m = {ly.emb_dim}, lag = {ly.lag})"

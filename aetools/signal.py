@@ -47,6 +47,12 @@ class Signal:
         """Time spanned from the first to the last sample."""
         return (self.n - 1) * self.dt
 
+    @property
+    def time_label(self) -> str:
+        """Unit of ``dt`` for display: ``s``, ``samples``, or ``time units`` (a CSV time column's
+        own unit, or the simulator's dimensionless time)."""
+        return {"s": "s", "samples": "samples"}.get(self.source.get("time_unit", "s"), "time units")
+
     def times(self, start: int = 0, stop: int | None = None) -> np.ndarray:
         """Time stamps of samples ``start:stop`` (computed, not stored)."""
         stop = self.n if stop is None else stop
