@@ -64,6 +64,8 @@ DEFAULT_MAX_POINTS = 20_000
 FNN_POINTS = 5_000
 #: Fraction of false nearest neighbours below which a dimension is accepted.
 FNN_THRESHOLD = 0.01
+#: Above this fraction of coinciding neighbour pairs (quantised data) the result is flagged.
+MAX_ZERO_FRACTION = 0.1
 #: Minimum rise of the divergence curve (in ln units) for exponential divergence to count.
 MIN_RISE = math.log(4.0)
 
@@ -558,7 +560,9 @@ def largest_lyapunov_exponent(
     LyapunovResult
         With ``converged=False`` and a :class:`LyapunovWarning` when the curve has no linear
         range (``lle`` NaN: white noise, too-short or too-coarse series) or does not saturate
-        within ``trajectory_len``. A curve that rises by less than a factor 4 overall
+        within ``trajectory_len``, or when more than 10 % of the neighbour pairs coincide
+        exactly (a quantised signal: pairs at distance 0 are left out, which biases the
+        curve). A curve that rises by less than a factor 4 overall
         (``ln 4``) shows no exponential divergence: a regular (periodic or quasi-periodic)
         signal, reported as the slope of the whole curve (about 0) with ``converged=True``.
     """
@@ -587,9 +591,13 @@ def largest_lyapunov_exponent(
     m_vec = emb.shape[0]
     adaptive = trajectory_len is None
     if adaptive:
-        length = max(20, 2 * min_tsep)
-        cap = max(length, min(m_vec // 5, 4096))
-        length = min(length, cap)
+        cap = min(m_vec // 5, 4096)
+        if cap < 10:
+            raise SignalTooShortError(
+                f"{n} samples give {m_vec} delay vectors (emb_dim={emb_dim}, lag={lag}): too "
+                "few for a divergence curve of 10 steps"
+            )
+        length = min(max(20, 2 * min_tsep), cap)
     else:
         length = cap = int(trajectory_len)
         if length < 2:
@@ -605,7 +613,8 @@ def largest_lyapunov_exponent(
     ref = np.arange(n_tree)
     if ref.size > max_points:
         ref = np.sort(rng.choice(n_tree, max_points, replace=False))
-    nn, _ = _nearest_outside_window(tree, emb, ref, min_tsep)
+    nn, nn_dist = _nearest_outside_window(tree, emb, ref, min_tsep)
+    zero_frac = float(np.mean(nn_dist == 0.0))
     logger.debug(
         "LLE: emb_dim=%d lag=%d min_tsep=%d, %d reference points", emb_dim, lag, min_tsep, ref.size
     )
@@ -659,6 +668,12 @@ def largest_lyapunov_exponent(
                 f"the divergence curve does not saturate within trajectory_len={length}; "
                 "the linear range may be misplaced"
             )
+    if zero_frac > MAX_ZERO_FRACTION and warning is None:
+        converged = False
+        warning = (
+            f"{100 * zero_frac:.0f} % of the nearest-neighbour pairs coincide exactly "
+            "(quantised signal): the divergence curve is biased"
+        )
     if warning is not None:
         _warn(warning)
     return LyapunovResult(

@@ -13,7 +13,12 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from aetools.errors import ConstantSignalError, NonFiniteError, ParameterError
+from aetools.errors import (
+    ConstantSignalError,
+    NonFiniteError,
+    ParameterError,
+    SignalTooShortError,
+)
 from aetools.lyapunov import (
     LyapunovWarning,
     delay_embedding,
@@ -203,3 +208,18 @@ def test_bad_inputs():
         largest_lyapunov_exponent(np.r_[np.arange(50.0), np.nan])
     with pytest.raises(ParameterError):
         largest_lyapunov_exponent(np.random.default_rng(0).normal(size=200), dt=-1.0)
+
+
+def test_quantised_signal_flagged():
+    x = np.round(logistic_map(5000) * 100)  # 100 levels: most neighbour pairs coincide
+    with pytest.warns(LyapunovWarning, match="coincide"):
+        r = largest_lyapunov_exponent(x)
+    assert not r.converged
+    # 16-bit quantisation is harmless
+    r16 = largest_lyapunov_exponent(np.round(logistic_map(5000) * 32767).astype(np.int16))
+    assert r16.converged and r16.lle == pytest.approx(math.log(2.0), rel=0.05)
+
+
+def test_too_short_series():
+    with pytest.raises(SignalTooShortError):
+        largest_lyapunov_exponent(logistic_map(30))
