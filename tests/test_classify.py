@@ -22,11 +22,22 @@ SEEDS = [0, 1, 2, 3]
 
 
 def type_v(seed, n=40_000, period=250.0):
+    """Periodic pulses on a continuous level: the waveform repeats, the minimum is not
+    silence (the paper's type V: the R_AE minimum still has stuck-peeled segments)."""
     rng = np.random.default_rng(seed)
     t = np.arange(n)
     ph = t % period
     x = np.exp(-0.5 * ((ph - 40) / 8.0) ** 2) + 0.4 * np.exp(-0.5 * ((ph - 90) / 15.0) ** 2)
-    return x + 0.01 * rng.random(n)
+    return 0.3 + x + 0.01 * rng.random(n)
+
+
+def periodic_bursts_silence(seed, n=40_000, period=250.0):
+    """Identical bursts every ``period`` samples separated by silence: the paper calls this
+    type I (k0 case 1(i): bursts every ~107 time units, non-chaotic)."""
+    rng = np.random.default_rng(seed)
+    ph = np.arange(n) % period
+    x = np.exp(-0.5 * ((ph - 40) / 8.0) ** 2)
+    return x + 0.005 * rng.random(n)
 
 
 def type_i(seed, n=40_000):
@@ -100,7 +111,7 @@ def step(seed, n=20_000):
 
 ARCHETYPES = {
     "V": [type_v],
-    "I": [type_i],
+    "I": [type_i, periodic_bursts_silence],
     "II": [type_ii, type_ii_chaos],
     "III": [type_iii],
     "IV": [type_iv],

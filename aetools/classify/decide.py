@@ -4,7 +4,8 @@ Each type gets a score in [0, 1], a product of soft conditions. A soft condition
 piecewise-linear ramp between two thresholds, so a feature near a threshold lowers the score
 instead of flipping the verdict. The verdict is the best-scoring type; the confidence is the
 margin ``s_best - s_second``; "unclassified" when the signal is not stationary
-(``trend_fraction > 0.5``), has fewer than 3 bursts or cycles, or no type scores 0.25.
+(``trend_fraction > 0.5``), is mostly silent with fewer than 3 bursts, or no type scores
+0.25.
 
 Conditions (features from :mod:`aetools.classify.features`):
 
@@ -17,8 +18,14 @@ Conditions (features from :mod:`aetools.classify.features`):
   ramp(envelope_periodicity, 0.3, 0.6))``.
 - ``T`` triangular envelope: ramp of ``triangularity`` 0.2 -> 0.5 (NaN counts as 0).
 
-Scores: ``V = S``; ``II = C Irr (1 - S)``; ``III = C Pc (1 - S)``;
-``IV = Q M R (0.6 + 0.4 T) (1 - S)``; ``I = Q (1 - M R) (1 - S)``.
+Scores: ``V = C S``; ``II = C Irr (1 - S)``; ``III = C Pc (1 - S)``;
+``IV = Q M R (0.6 + 0.4 T)``; ``I = Q (1 - M R)``.
+
+Silence decides first, as in the paper: type I is the front resting on the low-velocity branch
+between bursts, even when the bursts recur at regular intervals (k0 case 1(i), "non-chaotic";
+k_g case 2 at V = 4.48, "bursts at near regular intervals"), while type V is a continuous
+periodic signal whose minima still have stuck-peeled segments (k0 case 1(ii) at V = 4.48:
+"periodic with a single loop", the minimum A has fewer SP segments than the maximum B).
 A supplied LLE breaks ties physically: ``lle > 0`` (chaos) halves V; ``lle <= 0`` halves II.
 """
 
@@ -140,11 +147,11 @@ def score_types(f: dict[str, float]) -> tuple[dict[str, float], dict[str, float]
     t = _ramp(f.get("triangularity", math.nan), 0.2, 0.5)
     cond = {"Q": q, "C": 1.0 - q, "S": s, "Pc": pc, "Irr": 1.0 - pc, "M": m, "R": r, "T": t}
     scores = {
-        "I": q * (1.0 - m * r) * (1.0 - s),
+        "I": q * (1.0 - m * r),
         "II": (1.0 - q) * (1.0 - pc) * (1.0 - s),
         "III": (1.0 - q) * pc * (1.0 - s),
-        "IV": q * m * r * (0.6 + 0.4 * t) * (1.0 - s),
-        "V": s,
+        "IV": q * m * r * (0.6 + 0.4 * t),
+        "V": (1.0 - q) * s,
     }
     lle = f.get("lle", math.nan)
     if math.isfinite(lle):
@@ -170,13 +177,13 @@ def _reason(kind: str, f: dict[str, float]) -> str:
     if kind == "V":
         return (
             f"The autocorrelation peaks at {p} at the period {period}: the signal repeats "
-            f"itself (quiescent fraction {q})."
+            f"itself and is continuous (quiescent fraction {q})."
         )
     if kind == "I":
+        regular = "recur regularly" if f.get("periodicity", 0.0) >= 0.8 else "do not repeat"
         return (
             f"Silence fills {q} of the record and the bursts come singly or in small groups "
-            f"({bpc} per cycle, cycle interval CV {cv}); the signal does not repeat "
-            f"(periodicity {p})."
+            f"({bpc} per cycle, cycle interval CV {cv}); they {regular} (periodicity {p})."
         )
     if kind == "II":
         return (
@@ -218,7 +225,7 @@ def decide(f: dict[str, float]) -> Classification:
             scores,
             cond,
         )
-    few = f.get("n_bursts", 0.0) < MIN_BURSTS and scores["V"] < MIN_SCORE
+    few = f.get("n_bursts", 0.0) < MIN_BURSTS and cond["Q"] > 0.5 and scores["V"] < MIN_SCORE
     if few:
         return Classification(
             "unclassified",

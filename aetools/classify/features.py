@@ -6,9 +6,11 @@ Every feature is ``O(N)`` except the autocorrelations (FFT, ``O(N log N)``), so 
 
 Definitions (the symbols used in ``docs/classifier.md``):
 
-- **noise floor** ``F = b + 0.05 (A - b)`` with ``b`` the 1 % quantile (baseline) and ``A``
-  the 99.5 % quantile (active level) of R_AE: 5 % of the dynamic range above the baseline.
-  Quantiles make it robust to a few spikes and to a quiescent level that is not exactly zero.
+- **noise floor** ``F = b + 0.05 (A - b)`` with ``A`` the 99.5 % quantile (active level) of
+  R_AE and the baseline ``b = 0`` for a non-negative signal (zero energy is silence) or the
+  1 % quantile for a signal with negative values (baseline-shifted data): 5 % of the dynamic
+  range above the baseline. The quantile makes ``A`` robust to a few spikes; a noise level
+  below 5 % of ``A`` counts as silence.
 - **bursts**: maximal runs of samples above ``F``; **gaps**: maximal runs at or below ``F``.
 - **quiescent fraction** ``q``: fraction of the record spent in gaps at least ``g_min`` long,
   ``g_min = max(5 samples, 2 tau_c)`` with ``tau_c`` the 1/e time of the autocorrelation:
@@ -20,8 +22,9 @@ Definitions (the symbols used in ``docs/classifier.md``):
 - **periodicity** ``P``: height of the main peak of the autocorrelation of R_AE (beyond its
   first zero crossing, lags up to N/3, the first peak reaching 90 % of the highest one so that
   a multiple of the period is not taken); **period** its lag. ``P_env``: the same for the
-  envelope (running maximum then running mean over ``w_e``, twice the typical spacing of the
-  bursts inside a cycle, or ``2 tau_c``), which keeps the cycle and drops the fast bursts.
+  envelope (running maximum then running mean over ``w_e = max(3, 2 tau_c, 2 s)``, with ``s``
+  the median spacing of the bursts inside a cycle when the gaps have two scales, else 0),
+  which keeps the cycle and drops the fast bursts.
 - **regularity**: coefficient of variation of the intervals between cycle starts
   (``cycle_interval_cv``) and of the cycle peak amplitudes (``cycle_amplitude_cv``).
 - **triangularity** of the envelope of a cycle of >= 5 bursts: ``1 - <edge peaks> / max peak``,
@@ -74,9 +77,12 @@ def autocorrelation(x: np.ndarray, max_lag: int | None = None) -> np.ndarray:
 
 
 def noise_floor(x: np.ndarray) -> tuple[float, float, float]:
-    """``(floor, baseline, active_level)``: ``F = b + 0.05 (A - b)``, ``b = q1 %``,
-    ``A = q99.5 %``."""
-    b, a = np.quantile(x, [0.01, 0.995])
+    """``(floor, baseline, active_level)``: ``F = b + 0.05 (A - b)`` with ``A`` the 99.5 %
+    quantile and the baseline ``b = 0`` for a non-negative signal (an energy: zero is
+    silence, so a continuous signal that never falls near zero is not quiescent) or the 1 %
+    quantile when the signal has negative values (baseline-shifted data)."""
+    lo, a = np.quantile(x, [0.01, 0.995])
+    b = 0.0 if float(np.min(x)) >= 0.0 else float(lo)
     return float(b + FLOOR_FRACTION * (a - b)), float(b), float(a)
 
 
@@ -254,7 +260,10 @@ def compute_features(
     strength, lag = main_period(ac, n // 3)
     f["periodicity"] = strength
     f["period"] = lag * dt if lag else math.nan
-    w_e = int(max(3, 2 * tau_c, 2 * spacing if np.isfinite(spacing) else 0))
+    # the burst spacing inside cycles sets the envelope window only when cycles are real
+    # (two gap scales); otherwise the fluctuation time does
+    use_spacing = two_scale and np.isfinite(spacing)
+    w_e = int(max(3, 2 * tau_c, 2 * spacing if use_spacing else 0))
     f["envelope_window"] = w_e * dt
     if w_e < n // 6:
         env = uniform_filter1d(maximum_filter1d(x, w_e, mode="nearest"), w_e, mode="nearest")
