@@ -11,6 +11,7 @@ from __future__ import annotations
 import logging
 import os
 import time
+import warnings
 from collections.abc import Callable
 from typing import Any, Literal
 
@@ -34,13 +35,13 @@ MIN_EVENTS_FOR_FITS = 50
 
 
 def _stage_exponents(result: AnalysisResult, opts: dict[str, Any]) -> None:
-    from aetools.fits import fit_event_exponents
-
     if result.n_events < MIN_EVENTS_FOR_FITS:
         result.skipped["exponents"] = (
             f"only {result.n_events} events (at least {MIN_EVENTS_FOR_FITS} needed for fits)"
         )
         return
+    from aetools.fits import fit_event_exponents
+
     ev = result.events
     result.exponents = fit_event_exponents(
         ev["size"].to_numpy(),
@@ -60,7 +61,13 @@ def _stage_lyapunov(result: AnalysisResult, opts: dict[str, Any]) -> None:
     from aetools.lyapunov import largest_lyapunov_exponent
 
     x = _leading_float(result.signal, opts["lle_max_samples"])
-    result.lyapunov = largest_lyapunov_exponent(x, dt=result.signal.dt, seed=opts["seed"])
+    with warnings.catch_warnings(record=True) as caught:
+        # The convergence warning is part of the result (``lyapunov.warning``): log it once
+        # instead of letting it escape to the terminal as a Python warning.
+        warnings.simplefilter("always")
+        result.lyapunov = largest_lyapunov_exponent(x, dt=result.signal.dt, seed=opts["seed"])
+    for w in caught:
+        log.info("lyapunov: %s", w.message)
 
 
 def _stage_classification(result: AnalysisResult, opts: dict[str, Any]) -> None:

@@ -129,7 +129,8 @@ def _draw_lle(ax: Any, ly: dict[str, Any]) -> None:
     ax.set_xlabel("k (samples)")
     ax.set_ylabel("mean log divergence")
     ax.set_title("LLE (Rosenstein)", fontsize=9)
-    ax.legend(fontsize=7)
+    if k.size:
+        ax.legend(fontsize=7)
 
 
 def plot_analysis_dict(d: dict[str, Any], out: str | os.PathLike[str]) -> Path:
