@@ -93,20 +93,62 @@ def _columns(x, i_max, i_min, dt, t0, t_max, t_min, size, duration, n_samples, r
 
 
 @numba.njit(cache=True, nogil=True)
-def _kernel_strict(x, check_finite, imax, imin, mask):  # pragma: no cover - compiled
+def _count_strict(x, check_finite):  # pragma: no cover - compiled
+    """Counting pass of ``_kernel_strict`` without its stores (about twice as fast).
+
+    Returns the same (count, flags, finiteness accumulator).
+    """
+    n = x.shape[0]
+    if n == 0:
+        return 0, 0, 0.0
+    x0 = np.float64(x[0])
+    acc = x0 - x0
+    flags = 0
+    last = 0
+    i = 1
+    while i < n:  # leading plateau: find the sign of the first nonzero step
+        v = np.float64(x[i])
+        acc += v - v
+        i += 1
+        if v != x0:  # NaN also stops here; the accumulator reports it
+            last = 1 if v > x0 else -1
+            break
+    if last < 0:
+        flags |= 1
+    k = 0
+    prev = np.float64(x[i - 1])
+    for j in range(i, n):
+        v = np.float64(x[j])
+        if check_finite:
+            acc += v - v
+        up = np.int64(v > prev)
+        dn = np.int64(v < prev)
+        k += up & np.int64(last < 0)
+        ch = up | dn
+        last = last + ((up - dn - last) & -ch)
+        prev = v
+    if last < 0:
+        k += 1
+        flags |= 2
+    return k, flags, acc
+
+
+@numba.njit(cache=True, nogil=True)
+def _kernel_strict(x, check_finite, imax, imin):  # pragma: no cover - compiled
     """``min_drop = 0``: branch-free scan of the sign of the last nonzero step.
 
     A maximum is the sample before a down-step that follows an up-step (or that is the first
     nonzero step: partial first event); a minimum is confirmed by an up-step after a down-step
     and sits at the end of the last down-step (the first sample of the minimum plateau).
 
-    Two passes share this code: counting (``mask = 0``, ``imax``/``imin`` of length 1, every
-    store lands in slot 0) and filling (``mask = -1``, buffers of the counted length + 1, the
-    spare slot absorbing the unconditional store after the last event). Returns the event
-    count, flags (1: first event partial, 2: last event partial) and the finiteness
-    accumulator (0.0 unless a sample is NaN or inf).
+    Filling pass: ``imax``/``imin`` have the length counted by ``_count_strict`` plus one
+    spare slot that absorbs the unconditional store after the last event; stores are clamped
+    to the last slot, so a buffer of length 1 turns this into a (slower) counting pass.
+    Returns the event count, flags (1: first event partial, 2: last event partial) and the
+    finiteness accumulator (0.0 unless a sample is NaN or inf).
     """
     n = x.shape[0]
+    top = imax.shape[0] - 1
     k = 0
     acc = 0.0
     flags = 0
@@ -127,8 +169,8 @@ def _kernel_strict(x, check_finite, imax, imin, mask):  # pragma: no cover - com
         ismax = dn & np.int64(last >= 0)
         ismin = up & np.int64(last < 0)
         pim = pim + ((i - 1 - pim) & -ismax)
-        imax[k & mask] = pim  # written every step, kept only when k advances
-        imin[k & mask] = idown
+        imax[min(k, top)] = pim  # written every step, kept only when k advances
+        imin[min(k, top)] = idown
         k += ismin
         idown = idown + ((i - idown) & -dn)
         ch = up | dn
@@ -138,18 +180,19 @@ def _kernel_strict(x, check_finite, imax, imin, mask):  # pragma: no cover - com
     if first_sign < 0:
         flags |= 1
     if last < 0:  # still descending at the end: partial last event
-        imax[k & mask] = pim
-        imin[k & mask] = idown
+        imax[min(k, top)] = pim
+        imin[min(k, top)] = idown
         k += 1
         flags |= 2
     return k, flags, acc
 
 
 @numba.njit(cache=True, nogil=True)
-def _kernel_hysteresis(x, h, check_finite, imax, imin, mask):  # pragma: no cover - compiled
+def _kernel_hysteresis(x, h, check_finite, imax, imin):  # pragma: no cover - compiled
     """Any ``min_drop = h >= 0``: zig-zag state machine. Same passes and returns as
-    ``_kernel_strict``."""
+    ``_kernel_strict`` (buffers of length 1: counting; of the count + 1: filling)."""
     n = x.shape[0]
+    top = imax.shape[0] - 1
     k = 0
     acc = 0.0
     flags = 0
@@ -189,33 +232,33 @@ def _kernel_hysteresis(x, h, check_finite, imax, imin, mask):  # pragma: no cove
     if i >= n:
         return 0, 0, acc
 
+    # Main loop, branch-free: with s = +1 (rising) or -1 (falling) and y = s * v, both modes
+    # follow the running extreme `ext` of y (rising: the max, ties move it to the later
+    # sample; falling: -min, ties keep the earlier sample) and reverse when ext - y >= h > 0.
+    s = -1.0 if falling else 1.0
+    ext = -small if falling else big
+    iext = ismall if falling else ibig
+    pim = ibig  # maximum of the current event (meaningful while falling)
     start = i + 1
     for i in range(start, n):
         v = np.float64(x[i])
         if check_finite:
             acc += v - v
-        if falling:
-            if v < small:
-                small = v
-                ismall = i
-            elif v - small >= h and v > small:
-                imax[k & mask] = ibig
-                imin[k & mask] = ismall
-                k += 1
-                big = v
-                ibig = i
-                falling = False
-        else:
-            if v >= big:
-                big = v
-                ibig = i
-            elif big - v >= h and v < big:
-                small = v
-                ismall = i
-                falling = True
-    if falling:  # still descending at the end: partial last event
-        imax[k & mask] = ibig
-        imin[k & mask] = ismall
+        y = s * v
+        d = ext - y
+        rising = np.int64(s > 0.0)
+        rev = np.int64(d >= h) & np.int64(d > 0.0)
+        better = np.int64(d < 0.0) | (np.int64(d == 0.0) & rising)
+        imax[min(k, top)] = pim  # written every step, kept only when k advances
+        imin[min(k, top)] = iext
+        k += rev & (1 - rising)
+        pim = iext if (rev & rising) else pim
+        ext = -y if rev else (y if better else ext)
+        iext = i if (rev | better) else iext
+        s = -s if rev else s
+    if s < 0.0:  # still descending at the end: partial last event
+        imax[min(k, top)] = pim
+        imin[min(k, top)] = iext
         k += 1
         flags |= 2
     return k, flags, acc
@@ -339,27 +382,36 @@ def extract_events(
     strict = h == 0.0 and not _force_hysteresis
     dummy = np.empty(1, dtype=np.int64)
     if strict:
-        k, flags, acc = _kernel_strict(x, check, dummy, dummy, 0)
+        k, flags, acc = _count_strict(x, check)
     else:
-        k, flags, acc = _kernel_hysteresis(x, h, check, dummy, dummy, 0)
+        k, flags, acc = _kernel_hysteresis(x, h, check, dummy, dummy)
     if acc != 0.0:
         bad = _first_non_finite(x)
         raise NonFiniteError(f"non-finite sample {x[bad]!r} at index {bad}", row=int(bad))
-    buf_max = np.empty(k + 1, dtype=np.int64)
-    buf_min = np.empty(k + 1, dtype=np.int64)
+    # One allocation holds every column (rows of a (9, k + 1) block; int64 rows are views):
+    # numpy backs large blocks with huge pages, which matters because first-touch page faults
+    # dominate the cost of the output when events are dense.
+    block = np.empty((len(EVENT_COLUMNS), k + 1), dtype=np.float64)
+    ints = {"i_max", "i_min", "n_samples"}
+    rows = {
+        name: block[j].view(np.int64) if name in ints else block[j]
+        for j, name in enumerate(EVENT_COLUMNS)
+    }
     if k and strict:
-        _kernel_strict(x, False, buf_max, buf_min, -1)
+        k2 = _kernel_strict(x, False, rows["i_max"], rows["i_min"])[0]
     elif k:
-        _kernel_hysteresis(x, h, False, buf_max, buf_min, -1)
+        k2 = _kernel_hysteresis(x, h, False, rows["i_max"], rows["i_min"])[0]
+    else:
+        k2 = 0
+    if k2 != k:  # cannot happen unless the two passes diverge: never return garbage
+        raise RuntimeError(f"extract_events internal error: counted {k} events, filled {k2}")
     partial_first = bool(flags & _FLAG_FIRST_PARTIAL)
     partial_last = bool(flags & _FLAG_LAST_PARTIAL)
     lo, hi = 0, k
     if not include_partial:
         lo = 1 if partial_first else 0
         hi = max(lo, k - (1 if partial_last else 0))
-    cols = {"i_max": buf_max[lo:hi], "i_min": buf_min[lo:hi]}
-    for name in EVENT_COLUMNS[2:]:
-        cols[name] = np.empty(hi - lo, dtype=np.int64 if name == "n_samples" else np.float64)
+    cols = {name: rows[name][lo:hi] for name in EVENT_COLUMNS}
     _columns(x, cols["i_max"], cols["i_min"], dt, t0, *(cols[c] for c in EVENT_COLUMNS[2:]))
     df = pd.DataFrame(cols, columns=list(EVENT_COLUMNS), copy=False)
     df.attrs.update(
