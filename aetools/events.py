@@ -305,11 +305,13 @@ def extract_events(
 ) -> pd.DataFrame:
     """Extract the max-to-min events (drops) of a uniformly sampled signal.
 
-    Method: one jitted pass (numba) of a peak detector with hysteresis, following the event
+    Method: a peak detector with hysteresis (numba-jitted, branch-free; one counting pass,
+    then one pass filling exactly sized output columns), following the event
     definition of the paper (``dR = R(t_max) - R(t_min)``, ``T = t_min - t_max``;
     ``docs/analysis.md``, "Events"). The samples are read in their own dtype and layout (an
     ``int16`` memory-mapped WAV channel, even a strided ``memmap[:, c]`` view, is processed in
-    place, with no float64 copy); each sample is converted to float64 as it is compared.
+    place, with no float64 copy); each sample is converted to float64 as it is compared
+    (64-bit integers beyond 2**53 lose precision there).
 
     Rules (see the module docstring and ``docs/events.md`` for a worked example):
 
@@ -339,6 +341,9 @@ def extract_events(
     include_partial
         Keep the partial first/last events (see above). Their extrema are the candidates at
         the edge, so their size and duration are lower bounds of the true ones.
+
+    _force_hysteresis
+        Testing only: use the general kernel even for ``min_drop = 0``.
 
     Returns
     -------

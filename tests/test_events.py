@@ -324,3 +324,30 @@ def test_random_walk_matches_brute_force_large():
     x = np.cumsum(rng.integers(-2, 3, 20_000)).astype(np.float64)
     for p in (False, True):
         assert _pairs(extract_events(x, include_partial=p)) == brute_force_events(x.tolist(), p)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_long_float_signals_with_sparse_plateaus(seed):
+    """Long float signals (no equal neighbours except where plateaus are inserted, e.g. at
+    multiples of 2048 where a blocked implementation would switch paths) match the brute-force
+    reference and the other kernel."""
+    rng = np.random.default_rng(seed)
+    n = 4 * 2048 + 37
+    x = np.cumsum(rng.standard_normal(n))
+    if seed % 2:
+        x = np.cumsum(np.where(rng.random(n) < 0.9, 1.0, -3.0) * rng.random(n))  # long rises
+    for b in (2048, 4096, 6144):
+        off = int(rng.integers(-4, 4))
+        length = int(rng.integers(1, 5))
+        x[b + off : b + off + length] = x[b + off - 1]  # a plateau near the boundary
+    x[100:103] = x[99]  # a plateau inside a block
+    if seed >= 4:
+        x[:5] = x[5] + 10.0  # leading plateau, then a descent: partial first event
+    for p in (False, True):
+        got = extract_events(x, include_partial=p)
+        assert _pairs(got) == brute_force_events(x.tolist(), p)
+        ref = extract_events(x, include_partial=p, _force_hysteresis=True)
+        pd.testing.assert_frame_equal(got, ref)
+    # the same signal quantised to int16 (many equal neighbours: the state-machine path)
+    q = np.round(x * 3).astype(np.int16)
+    assert _pairs(extract_events(q)) == brute_force_events(q.tolist(), False)
