@@ -16,6 +16,10 @@ array (the peer: one read and one write per sample), and their ratio. Goals (iss
   samples, closer to an oversampled AE record;
 * ``walk, min_drop=1``: the hysteresis kernel on the walk (std of the steps = 1).
 
+Timings are wall-clock medians; the machine's load average is printed first because other
+processes slow both columns alike (the ratio is the robust number). The full run needs about
+4 GB of RAM (a 1e8-sample walk, its 25e6-event table and np.diff's output).
+
 Part 2 writes a 1e8-sample int16 mono WAV (a smooth stationary signal quantised to int16) to a
 temporary folder, then a child process loads it with ``aetools.io.load_signal`` (memory-mapped)
 and runs extract_events, both distributions and <T>_c; the child's peak RSS (``ru_maxrss``,
@@ -75,6 +79,7 @@ def median_time(f, repeats: int) -> float:
 def throughput(sizes: list[int]) -> None:
     extract_events(walk(1000, 0))  # warm up (numba compile or cache load)
     extract_events(walk(1000, 0), min_drop=1.0)
+    print(f"load average (1, 5, 15 min): {', '.join(f'{v:.2f}' for v in os.getloadavg())}")
     print("Part 1: throughput (median of repeated runs; samples per second)")
     head = (
         f"{'signal':<20} {'n':>6} {'events':>10} {'extract_events':>15} {'np.diff':>12}"
