@@ -252,7 +252,15 @@ def test_both_kernels_agree(x, h, include_partial):
 
 
 def _local_maxima_count(x):
-    return sum(1 for e in brute_force_events(x.tolist(), include_partial=True))
+    """Runs of equal values higher than both neighbouring runs (or than the next run, for the
+    first run): the local maxima, counted without pairing them with minima."""
+    vals = [v for j, v in enumerate(x.tolist()) if j == 0 or v != x[j - 1]]
+    count = 0
+    for j, v in enumerate(vals):
+        left = vals[j - 1] if j > 0 else -np.inf
+        right = vals[j + 1] if j + 1 < len(vals) else np.inf
+        count += left < v > right
+    return count
 
 
 @settings(max_examples=300, deadline=None)
