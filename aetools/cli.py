@@ -104,6 +104,7 @@ def main(verbose: int) -> None:
     show_default=True,
     help="Minimum drop (hysteresis): smaller wiggles do not end or make events.",
 )
+@click.option("--include-partial", is_flag=True, help="Keep the partial first and last events.")
 @click.option("--bins-per-decade", type=int, default=10, show_default=True)
 @click.option("--json", "json_out", type=click.Path(path_type=Path), help="Write the JSON here.")
 @click.option(
@@ -128,6 +129,7 @@ def analyze(
     delimiter: str | None,
     nan_policy: str,
     min_drop: float,
+    include_partial: bool,
     bins_per_decade: int,
     json_out: Path | None,
     plot_out: Path | None,
@@ -156,6 +158,7 @@ def analyze(
         delimiter=delimiter,
         nan_policy=nan_policy,  # type: ignore[arg-type]
         min_drop=min_drop,
+        include_partial=include_partial,
         bins_per_decade=bins_per_decade,
         fits=not no_fits,
         lyapunov=not no_lle,

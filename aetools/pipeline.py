@@ -102,6 +102,7 @@ def analyze(
     delimiter: str | None = None,
     nan_policy: Literal["raise", "drop", "interpolate"] = "raise",
     min_drop: float = 0.0,
+    include_partial: bool = False,
     bins_per_decade: int = 10,
     fits: bool = True,
     lyapunov: bool = True,
@@ -123,6 +124,9 @@ def analyze(
     min_drop
         Minimum drop (hysteresis) of :func:`aetools.events.extract_events`: wiggles smaller
         than this do not end or make events. 0 keeps every max-to-min drop (the paper's rule).
+    include_partial
+        Keep the first event when the signal starts descending (no proven maximum) and the last
+        when it ends descending (no proven minimum); see ``docs/events.md``.
     bins_per_decade
         Resolution of the logarithmic bins of D(dR), D(T) and <T>_c.
     fits, lyapunov, classify
@@ -164,7 +168,7 @@ def analyze(
     timings["load"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    events = extract_events(signal, min_drop=min_drop)
+    events = extract_events(signal, min_drop=min_drop, include_partial=include_partial)
     timings["events"] = time.perf_counter() - t
     log.info("%d events in %d samples", len(events), signal.n)
 
@@ -186,6 +190,7 @@ def analyze(
 
     opts = {
         "min_drop": float(min_drop),
+        "include_partial": bool(include_partial),
         "bins_per_decade": int(bins_per_decade),
         "nan_policy": nan_policy,
         "seed": int(seed),

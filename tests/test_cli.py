@@ -80,3 +80,15 @@ def test_plot_rejects_non_result(tmp_path):
     p.write_text("[1, 2]")
     r = run("plot", p)
     assert r.exit_code == 2 and "not an aetools analysis JSON" in r.stderr
+
+
+def test_include_partial_on_bundled_sample():
+    from pathlib import Path
+
+    sample = Path(__file__).parent.parent / "data" / "samples" / "synthetic.csv"
+    base = ["analyze", sample, "--no-fits", "--no-lle", "--no-classify"]
+    a = run(*base)
+    b = run(*base, "--include-partial")
+    assert a.exit_code == 0 and b.exit_code == 0
+    assert "327 max-to-min drops" in a.stdout  # data/samples/README.md: 327, 329 with partials
+    assert "329 max-to-min drops" in b.stdout
