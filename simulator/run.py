@@ -1,0 +1,474 @@
+"""Run a scene: build the problem, integrate (transient, then recording), collect outputs.
+
+:func:`simulate` is the entry point; :class:`SimulationResult` holds R_AE on the grid
+``t0 + k dt`` plus the optional outputs, the final state (to resume from) and the work
+statistics, and saves itself atomically as ``.npz``, ``.csv`` or ``.wav``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import logging
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from aetools.errors import IntegrationError, ParameterError, SceneError
+
+from . import terms
+from .integrators import rodas
+from .integrators.base import STATUS_TEXT, Problem, SampledSolution, integrate
+from .lyapunov import lle_run
+from .model import phi
+from .scene import Scene, load_scene, scene_from_toml
+
+log = logging.getLogger(__name__)
+
+VAR_NAMES_ROLLER = ("X", "v", "alpha", "omega")
+VAR_NAMES_FIXED = ("X", "v")
+
+
+class SimulationInterrupted(KeyboardInterrupt):
+    """Ctrl-C during :func:`simulate`; ``partial`` is the :class:`SimulationResult` so far."""
+
+    def __init__(self, partial: SimulationResult) -> None:
+        super().__init__("simulation interrupted")
+        self.partial = partial
+
+
+@dataclass
+class SimulationResult:
+    """Outputs of one run.
+
+    Attributes
+    ----------
+    t0, dt : time of the first sample and the sampling interval; sample k is at t0 + k dt.
+    R_AE : model acoustic energy at every sample (1-D float64).
+    v_field, X_field : v(r, t), X(r, t) every ``field_decimation`` samples, shape (rows, N),
+        first row at ``t0`` (None unless requested).
+    site_X, site_v : one site's trajectory at every sample (None unless requested).
+    lle, lle_history : largest Lyapunov exponent and its running estimate after each
+        renormalisation (None unless requested).
+    state : the final state (site-major), ``t_end`` its time: resume from these.
+    stats : integrator work counters and wall time.
+    complete : False for a partial result (failure or interruption).
+    """
+
+    t0: float
+    dt: float
+    R_AE: np.ndarray
+    state: np.ndarray
+    t_end: float
+    scene: Scene
+    stats: dict = field(default_factory=dict)
+    v_field: np.ndarray | None = None
+    X_field: np.ndarray | None = None
+    field_decimation: int = 0
+    site_X: np.ndarray | None = None
+    site_v: np.ndarray | None = None
+    lle: float | None = None
+    lle_history: np.ndarray | None = None
+    complete: bool = True
+
+    @property
+    def t(self) -> np.ndarray:
+        """Sample times."""
+        return self.t0 + self.dt * np.arange(self.R_AE.size)
+
+    def to_dict(self) -> dict:
+        """JSON-ready summary (not the arrays)."""
+        return {
+            "t0": self.t0,
+            "dt": self.dt,
+            "n_samples": int(self.R_AE.size),
+            "t_end": self.t_end,
+            "scene": self.scene.name,
+            "stats": dict(self.stats),
+            "lle": self.lle,
+            "complete": self.complete,
+            "mean_R_AE": float(np.mean(self.R_AE)) if self.R_AE.size else None,
+        }
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write atomically (``path + '.partial'`` then ``os.replace``), format by extension.
+
+        ``.npz``: keys ``R_AE``, ``dt``, ``t0``, ``scene`` (TOML text), ``state``, ``t_end``
+        and, when computed, ``lle``, ``lle_history``, ``v_field``, ``X_field``, ``site_X``,
+        ``site_v``. ``.csv``: header ``t,R_AE``. ``.wav``: float32 R_AE at rate 1/dt, which
+        must be an integer (else :class:`aetools.errors.ParameterError`).
+        """
+        path = Path(path)
+        ext = path.suffix.lower()
+        buf = io.BytesIO()
+        if ext == ".npz":
+            arrays = {
+                "R_AE": np.asarray(self.R_AE, dtype=np.float64),
+                "dt": np.array(float(self.dt)),
+                "t0": np.array(float(self.t0)),
+                "scene": np.array(self.scene.to_toml()),
+                "state": np.asarray(self.state, dtype=np.float64),
+                "t_end": np.array(float(self.t_end)),
+            }
+            if self.lle is not None:
+                arrays["lle"] = np.array(float(self.lle))
+                arrays["lle_history"] = np.asarray(self.lle_history, dtype=np.float64)
+            for key in ("v_field", "X_field", "site_X", "site_v"):
+                val = getattr(self, key)
+                if val is not None:
+                    arrays[key] = np.asarray(val, dtype=np.float64)
+            if self.v_field is not None:
+                arrays["field_dt"] = np.array(float(self.dt * self.field_decimation))
+            np.savez(buf, **arrays)
+        elif ext == ".csv":
+            text = io.StringIO()
+            text.write("t,R_AE\n")
+            np.savetxt(text, np.column_stack([self.t, self.R_AE]), delimiter=",", fmt="%.12g")
+            buf.write(text.getvalue().encode())
+        elif ext == ".wav":
+            from scipy.io import wavfile
+
+            rate = round(1.0 / self.dt)
+            if rate < 1 or abs(rate * self.dt - 1.0) > 1e-9:
+                raise ParameterError(
+                    f"{path}: WAV needs an integer sample rate, but 1/dt = {1.0 / self.dt:.6g}"
+                    " (choose run.dt = 1/n, or save as .npz/.csv)"
+                )
+            wavfile.write(buf, int(rate), np.asarray(self.R_AE, dtype=np.float32))
+        else:
+            raise ParameterError(
+                f"{path}: unsupported output extension {ext!r} (use .npz, .csv or .wav)"
+            )
+        tmp = Path(str(path) + ".partial")
+        with open(tmp, "wb") as fh:
+            fh.write(buf.getvalue())
+        os.replace(tmp, path)
+        return path
+
+
+def build_problem(scene: Scene) -> tuple[Problem, int]:
+    """The initial value problem of ``scene`` (initial state at t = 0) and vars per site.
+
+    Initial state (paper, end of sec. 2): v on the left branch, X = phi(v) (or
+    ``initial.X``) plus a seeded uniform inhomogeneity of half-width ``initial.amplitude``,
+    alpha = 0 and omega = -v_c v / R (roller at rest: d alpha/dt + v_c v / R = 0).
+    """
+    sp, ef, ini = scene.parameters, scene.effects, scene.initial
+    c = scene.constants
+    params = dict(
+        V=sp.V,
+        v_c=c.v_c,
+        C_f=c.C_f,
+        R=sp.R,
+        l=sp.l,
+        gamma_u=sp.gamma_u,
+        k0=sp.k0,
+        kg0=sp.kg0,
+        dk=sp.dk,
+        tau_a=sp.tau_a,
+    )
+    flags = dict(
+        ve_stiffness=ef.ve_stiffness,
+        ve_term1=ef.ve_term1,
+        ve_term2=ef.ve_term2,
+        ve_term3=ef.ve_term3,
+        keep_denominator=ef.keep_denominator,
+    )
+    p, ip = terms.make_peel_vectors(params, flags, sp.N)
+    nv = 4 if ef.roller else 2
+    kind = terms.KIND_PEEL if ef.roller else terms.KIND_PEEL_FIXED_ROLLER
+    rng = np.random.default_rng(scene.run.seed)
+    x0 = phi(ini.v) if ini.X is None else ini.X
+    y0 = np.zeros(nv * sp.N)
+    y0[0::nv] = x0 + ini.amplitude * rng.uniform(-1.0, 1.0, sp.N)
+    y0[1::nv] = ini.v
+    if ef.roller:
+        y0[3::nv] = -c.v_c * ini.v / sp.R
+    band = 2 * nv - 1
+    prob = Problem(
+        kind=kind,
+        p=p,
+        ip=ip,
+        y0=y0,
+        t0=0.0,
+        rtol=scene.run.rtol,
+        atol=scene.run.atol,
+        kl=band,
+        ku=band,
+    )
+    return prob, nv
+
+
+def _where(idx: int, nv: int, n_state: int) -> str | None:
+    if idx < 0:
+        return None
+    names = VAR_NAMES_ROLLER if nv == 4 else VAR_NAMES_FIXED
+    copy = ""
+    if idx >= n_state:
+        idx -= n_state
+        copy = ", perturbed copy for the LLE"
+    return f"site {idx // nv}, variable {names[idx % nv]}{copy}"
+
+
+def _load_resume(resume_from) -> tuple[np.ndarray, float]:
+    if isinstance(resume_from, SimulationResult):
+        return np.asarray(resume_from.state, dtype=float), float(resume_from.t_end)
+    path = Path(resume_from)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return np.asarray(data["state"], dtype=float), float(data["t_end"])
+    except (OSError, KeyError, ValueError) as exc:
+        raise SceneError(f"{path}: cannot resume from it ({exc})") from None
+
+
+def simulate(
+    scene: Scene | str | os.PathLike,
+    *,
+    duration: float | None = None,
+    progress: bool = False,
+    resume_from: SimulationResult | str | os.PathLike | None = None,
+) -> SimulationResult:
+    """Integrate a scene and return its outputs.
+
+    Parameters
+    ----------
+    scene
+        A :class:`Scene`, a preset name or a TOML path.
+    duration
+        Recorded time after the transient; default ``scene.run.duration``.
+    progress
+        Show a tqdm progress bar (on stderr).
+    resume_from
+        A previous result or its ``.npz``: continue from its final state and time, without
+        a transient (the first new sample is one ``dt`` after its ``t_end``).
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    aetools.errors.IntegrationError
+        Step-size underflow or a non-finite state; ``partial`` holds the result so far and
+        the message says when and where (site, variable).
+    SimulationInterrupted
+        On Ctrl-C (a ``KeyboardInterrupt``), with ``partial`` the result so far.
+    """
+    if not isinstance(scene, Scene):
+        scene = load_scene(scene)
+    run = scene.run
+    duration = run.duration if duration is None else float(duration)
+    if not duration >= run.dt:
+        raise SceneError(f"duration ({duration}) must be at least run.dt ({run.dt})")
+    prob, nv = build_problem(scene)
+    n_state = prob.y0.size
+    dt = run.dt
+    n_samples = int(round(duration / dt))
+    wall0 = time.perf_counter()
+    out = scene.outputs
+    site_cols = (
+        np.array([nv * out.site, nv * out.site + 1])
+        if out.site >= 0
+        else np.zeros(0, dtype=np.int64)
+    )
+    decim = out.field_decimation if out.fields else 0
+
+    if resume_from is not None:
+        y, t_start = _load_resume(resume_from)
+        if y.size != n_state:
+            raise SceneError(f"resume state has {y.size} values, the scene needs {n_state}")
+        grid_t0, k0 = t_start, 1
+        transient = 0.0
+    else:
+        y, t_start = prob.y0.copy(), 0.0
+        transient = run.transient
+        grid_t0, k0 = transient, 0
+
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(
+            total=round(transient + duration, 6),
+            unit="tu",
+            desc=scene.name or "simulate",
+            dynamic_ncols=True,
+        )
+        bar_base = t_start
+
+    def on_chunk(t: float) -> None:
+        if bar is not None:
+            bar.n = round(min(t - bar_base, bar.total), 3)
+            bar.refresh()
+
+    stats_total = {"steps": 0, "rejected": 0, "nfev": 0, "njev": 0, "nlu": 0}
+
+    def add_stats(s) -> None:
+        for k, v in s.to_dict().items():
+            stats_total[k] += v
+
+    def make_result(
+        sol: SampledSolution | None, complete: bool, lle=None, hist=None, y_now=None, t_now=None
+    ) -> SimulationResult:
+        stats = dict(stats_total, wall_time_s=time.perf_counter() - wall0)
+        if sol is None:
+            return SimulationResult(
+                t0=grid_t0 + k0 * dt,
+                dt=dt,
+                R_AE=np.zeros(0),
+                state=y_now,
+                t_end=t_now,
+                scene=scene,
+                stats=stats,
+                complete=complete,
+            )
+        res = SimulationResult(
+            t0=grid_t0 + k0 * dt,
+            dt=dt,
+            R_AE=np.asarray(sol.obs),
+            state=sol.y[:n_state].copy(),
+            t_end=sol.t,
+            scene=scene,
+            stats=stats,
+            complete=complete,
+            lle=lle,
+            lle_history=hist,
+        )
+        if site_cols.size:
+            res.site_X = sol.site[:, 0].copy()
+            res.site_v = sol.site[:, 1].copy()
+        if decim:
+            f = sol.fields[: -(-len(sol.obs) // decim)]
+            res.X_field = f[:, 0::nv].copy()
+            res.v_field = f[:, 1::nv].copy()
+            res.field_decimation = decim
+        return res
+
+    def fail(sol: SampledSolution, what: str, partial: SimulationResult):
+        raise IntegrationError(
+            f"integration failed: {STATUS_TEXT.get(sol.status, what)}",
+            t=sol.t,
+            where=_where(sol.where, nv, n_state),
+            partial=partial,
+        )
+
+    try:
+        # transient: integrated on a coarse grid, discarded
+        if transient > 0:
+            n_tr = max(int(math.ceil(transient / 1.0)), 1)
+            dtr = transient / n_tr
+            pr = dataclasses.replace(prob, y0=y, t0=0.0)
+            try:
+                sol = integrate(
+                    pr,
+                    grid_t0=0.0,
+                    dt=dtr,
+                    k_start=0,
+                    k_stop=n_tr + 1,
+                    chunk_samples=10,
+                    on_chunk=on_chunk,
+                )
+            except KeyboardInterrupt as exc:
+                part = exc.partial
+                add_stats(part.stats)
+                raise SimulationInterrupted(
+                    make_result(None, False, y_now=part.y, t_now=part.t)
+                ) from None
+            add_stats(sol.stats)
+            if sol.status != rodas.OK:
+                fail(sol, "transient", make_result(None, False, y_now=sol.y, t_now=sol.t))
+            y = sol.y
+            h0 = sol.h
+            t_start = sol.t
+        else:
+            h0 = 0.0
+        pr = dataclasses.replace(prob, y0=y, t0=t_start)
+        k_stop = k0 + n_samples
+        chunk = max(int(round(20.0 / dt)), 1)
+        if out.lle:
+            every = max(int(round(out.lle_interval / dt)), 1)
+            try:
+                lr = lle_run(
+                    pr,
+                    grid_t0=grid_t0,
+                    dt=dt,
+                    k_start=k0,
+                    k_stop=k_stop,
+                    renorm_every=every,
+                    d0=out.lle_d0,
+                    seed=run.seed,
+                    site_cols=site_cols,
+                    decim=decim,
+                    on_chunk=on_chunk,
+                )
+            except KeyboardInterrupt as exc:
+                lr = exc.partial
+                if lr.solution is not None:
+                    add_stats(lr.solution.stats)
+                raise SimulationInterrupted(
+                    make_result(lr.solution, False, lr.lle, lr.history, y_now=y, t_now=t_start)
+                ) from None
+            sol = lr.solution
+            add_stats(sol.stats)
+            res = make_result(sol, sol.status == rodas.OK, lr.lle, lr.history)
+        else:
+            try:
+                sol = integrate(
+                    pr,
+                    grid_t0=grid_t0,
+                    dt=dt,
+                    k_start=k0,
+                    k_stop=k_stop,
+                    site_cols=site_cols,
+                    decim=decim,
+                    h0=h0,
+                    chunk_samples=chunk,
+                    on_chunk=on_chunk,
+                )
+            except KeyboardInterrupt as exc:
+                part = exc.partial
+                add_stats(part.stats)
+                raise SimulationInterrupted(make_result(part, False)) from None
+            add_stats(sol.stats)
+            res = make_result(sol, sol.status == rodas.OK)
+        res.stats["wall_time_s"] = time.perf_counter() - wall0
+        if sol.status != rodas.OK:
+            fail(sol, "recording", res)
+        log.info(
+            "simulated %s: %d samples, %d steps, %.1f s",
+            scene.name,
+            res.R_AE.size,
+            res.stats["steps"],
+            res.stats["wall_time_s"],
+        )
+        return res
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def load_result(path: str | os.PathLike) -> SimulationResult:
+    """Read a result saved as ``.npz`` back (for resuming or inspection)."""
+    with np.load(Path(path), allow_pickle=False) as d:
+        scene = scene_from_toml(str(d["scene"]), source=str(path))
+        kw = {}
+        for key in ("v_field", "X_field", "site_X", "site_v", "lle_history"):
+            if key in d:
+                kw[key] = np.asarray(d[key])
+        res = SimulationResult(
+            t0=float(d["t0"]),
+            dt=float(d["dt"]),
+            R_AE=np.asarray(d["R_AE"]),
+            state=np.asarray(d["state"]),
+            t_end=float(d["t_end"]),
+            scene=scene,
+            lle=float(d["lle"]) if "lle" in d else None,
+            **kw,
+        )
+        if "field_dt" in d:
+            res.field_decimation = int(round(float(d["field_dt"]) / res.dt))
+    return res
