@@ -11,7 +11,8 @@ Conditions (features from :mod:`aetools.classify.features`):
 
 - ``Q`` quiescent: ramp of ``quiescent_fraction`` from 0.10 to 0.30; ``C = 1 - Q`` continuous.
 - ``S`` strictly periodic: ramp of ``periodicity`` (autocorrelation peak of R_AE) 0.80 -> 0.95.
-- ``Pc`` periodic component: ramp of ``max(periodicity, envelope_periodicity)`` 0.15 -> 0.35;
+- ``Pc`` periodic component: ramp of ``envelope_periodicity`` from ``lo`` to ``lo + 0.2``,
+  ``lo = max(0.15, 3 envelope_acf_noise)`` (a peak must stand out of the estimator's noise);
   ``Irr = 1 - Pc``.
 - ``M`` many bursts per cycle: ramp of ``bursts_per_cycle`` 2.5 -> 5.
 - ``R`` regular cycles: ``max(1 - ramp(cycle_interval_cv, 0.25, 0.5),
@@ -138,8 +139,9 @@ def score_types(f: dict[str, float]) -> tuple[dict[str, float], dict[str, float]
     """Soft conditions and per-type scores from the features (module docstring)."""
     q = _ramp(f.get("quiescent_fraction", math.nan), 0.10, 0.30)
     s = _ramp(f.get("periodicity", 0.0), 0.80, 0.95)
-    per = max(f.get("periodicity", 0.0), f.get("envelope_periodicity", 0.0))
-    pc = _ramp(per, 0.15, 0.35)
+    noise = f.get("envelope_acf_noise", math.nan)
+    lo = max(0.15, 3.0 * noise) if math.isfinite(noise) else 0.15
+    pc = _ramp(f.get("envelope_periodicity", 0.0), lo, lo + 0.2)
     m = _ramp(f.get("bursts_per_cycle", math.nan), 2.5, 5.0)
     cv = f.get("cycle_interval_cv", math.nan)
     r_cv = 1.0 - _ramp(cv, 0.25, 0.5) if math.isfinite(cv) else 0.0

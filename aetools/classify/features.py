@@ -21,10 +21,16 @@ Definitions (the symbols used in ``docs/classifier.md``):
   quiescent gap does. **bursts per cycle** is the mean number of bursts in a cycle.
 - **periodicity** ``P``: height of the main peak of the autocorrelation of R_AE (beyond its
   first zero crossing, lags up to N/3, the first peak reaching 90 % of the highest one so that
-  a multiple of the period is not taken); **period** its lag. ``P_env``: the same for the
-  envelope (running maximum then running mean over ``w_e = max(3, 2 tau_c, 2 s)``, with ``s``
-  the median spacing of the bursts inside a cycle when the gaps have two scales, else 0),
-  which keeps the cycle and drops the fast bursts.
+  a multiple of the period is not taken); **period** its lag.
+- **fluctuation spacing** ``t_fl``: median spacing of the peaks of R_AE with a prominence of
+  at least 10 % of the dynamic range.
+- ``P_env``: the main autocorrelation peak of the **envelope** (running maximum then running
+  mean over ``w_e = max(3, 2 tau_c, 3 t_fl, 2 s)``, ``s`` the median spacing of the bursts
+  inside a cycle when the gaps have two scales, else 0). The envelope spans several
+  fluctuations, so it keeps a modulation over many fluctuations (the paper's periodic
+  component: a sequence of SP configurations from few to many peeled segments) and drops the
+  single fluctuations, however regularly they recur. ``envelope_acf_noise``: Bartlett's
+  standard error of that autocorrelation, ``sqrt((1 + tau_env) / N)``.
 - **regularity**: coefficient of variation of the intervals between cycle starts
   (``cycle_interval_cv``) and of the cycle peak amplitudes (``cycle_amplitude_cv``).
 - **triangularity** of the envelope of a cycle of >= 5 bursts: ``1 - <edge peaks> / max peak``,
@@ -42,6 +48,7 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike
 from scipy.ndimage import maximum_filter1d, uniform_filter1d
+from scipy.signal import find_peaks
 
 from aetools.errors import NonFiniteError, ParameterError, SignalTooShortError
 
@@ -260,18 +267,33 @@ def compute_features(
     strength, lag = main_period(ac, n // 3)
     f["periodicity"] = strength
     f["period"] = lag * dt if lag else math.nan
-    # the burst spacing inside cycles sets the envelope window only when cycles are real
-    # (two gap scales); otherwise the fluctuation time does
+    # fluctuations: peaks of prominence >= 10 % of the dynamic range
+    peaks, _ = find_peaks(x, prominence=0.1 * ptp)
+    t_fl = float(np.median(np.diff(peaks))) if peaks.size >= 3 else math.nan
+    f["fluctuation_spacing"] = t_fl * dt
+    # envelope window: several fluctuations (so that single fluctuations, however regular,
+    # are not a "periodic component"), and two burst spacings inside real cycles
     use_spacing = two_scale and np.isfinite(spacing)
-    w_e = int(max(3, 2 * tau_c, 2 * spacing if use_spacing else 0))
+    w_e = int(
+        max(
+            3,
+            2 * tau_c,
+            3 * t_fl if np.isfinite(t_fl) else 0,
+            2 * spacing if use_spacing else 0,
+        )
+    )
     f["envelope_window"] = w_e * dt
     if w_e < n // 6:
         env = uniform_filter1d(maximum_filter1d(x, w_e, mode="nearest"), w_e, mode="nearest")
-        s_env, lag_env = main_period(autocorrelation(env, max_lag=n // 3), n // 3)
+        ac_env = autocorrelation(env, max_lag=n // 3)
+        s_env, lag_env = main_period(ac_env, n // 3)
+        # Bartlett: var r_k ~ (1 + 2 sum rho^2) / N ~ (1 + tau) / N for exponential decay
+        noise = math.sqrt((1.0 + _correlation_time(ac_env)) / n)
     else:
-        s_env, lag_env = 0.0, 0
+        s_env, lag_env, noise = 0.0, 0, math.nan
     f["envelope_periodicity"] = s_env
     f["envelope_period"] = lag_env * dt if lag_env else math.nan
+    f["envelope_acf_noise"] = noise
 
     if events is not None and len(events):
         if "i_max" not in events.columns:
@@ -327,6 +349,8 @@ def _undefined_features() -> dict[str, float]:
         "periodicity": 0.0,
         "period": nan,
         "envelope_window": nan,
+        "fluctuation_spacing": nan,
         "envelope_periodicity": 0.0,
         "envelope_period": nan,
+        "envelope_acf_noise": nan,
     }
