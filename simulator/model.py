@@ -68,7 +68,15 @@ _C0 = _A0 / F_MAX
 
 @njit(cache=True, inline="always")
 def _phi_raw(v):
-    return _C1 * v**_P1 + _C2 * v**_P2 + _C3 * math.exp(_S3 * v) - _C4 * v**_P4 - _C0
+    # one log and two exp instead of three pow calls (the RHS's most expensive part)
+    lv = math.log(v)
+    return (
+        _C1 * math.exp(_P1 * lv)
+        + _C2 * math.exp(_P2 * lv)
+        + _C3 * math.exp(_S3 * v)
+        - _C4 * math.sqrt(v)
+        - _C0
+    )
 
 
 @njit(cache=True, inline="always")

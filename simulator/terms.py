@@ -244,16 +244,26 @@ def peel_xdot(kind, p, ip, y):
 
 @njit(cache=True)
 def fd_jacobian(kind, p, ip, y, f0, kl, ku, jac, ytmp, ftmp, floor):
-    """Banded Jacobian by coloured forward differences: ``kl + ku + 1`` evaluations.
+    """Banded Jacobian by coloured forward differences.
 
-    Columns j with the same ``j mod (kl + ku + 1)`` touch disjoint rows, so they are
-    perturbed together (Curtis, Powell & Reid 1974). Stored row-band: ``jac[i, j - i + kl]``.
-    The step is ``sqrt(eps) max(|y_j|, floor)``.
+    Columns j with the same ``j mod ncol`` touch disjoint rows, so they are perturbed
+    together (Curtis, Powell & Reid 1974): ``ncol = kl + ku + 1`` in general (15 for half
+    bandwidth 7); for the peel model, whose sites couple only to nearest neighbours, the same
+    variable of every third site can share an evaluation, ``ncol = 3 * nv`` (12 with the
+    roller, 6 without). Stored row-band: ``jac[i, j - i + kl]``. The step is
+    ``sqrt(eps) max(|y_j|, floor)``.
     """
     n = y.size
     ncol = kl + ku + 1
+    if kind == KIND_PEEL:
+        ncol = 12
+    elif kind == KIND_PEEL_FIXED_ROLLER:
+        ncol = 6
     if ncol > n:
         ncol = n
+    peel = kind == KIND_PEEL or kind == KIND_PEEL_FIXED_ROLLER
+    nv = 4 if kind == KIND_PEEL else 2
+    nstate = ip[IP_NSTATE] if ip[IP_PAIR] != 0 else n
     eps = 1.4901161193847656e-08
     for i in range(n):
         ytmp[i] = y[i]
@@ -267,7 +277,19 @@ def fd_jacobian(kind, p, ip, y, f0, kl, ku, jac, ytmp, ftmp, floor):
         for j in range(c, n, ncol):
             dj = ytmp[j] - y[j]
             ytmp[j] = y[j]
-            for i in range(max(0, j - ku), min(n - 1, j + kl) + 1):
+            lo = max(0, j - ku)
+            hi = min(n - 1, j + kl)
+            if peel:
+                # only the sites next to column j's site depend on it: the other rows of
+                # the band are zero (and may hold another column's change of the colour)
+                jj = j % nstate
+                base = j - jj
+                s = jj // nv
+                for i in range(lo, hi + 1):
+                    jac[i, j - i + kl] = 0.0
+                lo = max(lo, base + nv * (s - 1))
+                hi = min(hi, base + nv * (s + 2) - 1, base + nstate - 1)
+            for i in range(lo, hi + 1):
                 jac[i, j - i + kl] = (ftmp[i] - f0[i]) / dj
 
 
@@ -296,6 +318,17 @@ def make_peel_vectors(params: dict, flags: dict, n_sites: int) -> tuple[np.ndarr
     ip[IP_VE3] = int(bool(flags["ve_term3"]))
     ip[IP_DEN] = int(bool(flags["keep_denominator"]))
     return p, ip
+
+
+@njit(cache=True)
+def n_colours(kind, n, kl, ku):
+    """Number of RHS evaluations of one :func:`fd_jacobian` call."""
+    ncol = kl + ku + 1
+    if kind == KIND_PEEL:
+        ncol = 12
+    elif kind == KIND_PEEL_FIXED_ROLLER:
+        ncol = 6
+    return min(ncol, n)
 
 
 __all__ = ["rhs", "observe", "fd_jacobian", "dphi", "make_peel_vectors"]

@@ -27,7 +27,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..terms import fd_jacobian, observe, rhs
+from ..terms import fd_jacobian, n_colours, observe, rhs
 from .banded import band_lu, band_solve
 
 _A_LOWER = (
@@ -231,6 +231,9 @@ def advance(
     steps_here = 0
     need_jac = True
     rejected_last = False
+    have_prev = False
+    h_acc = h
+    err_acc = 1.0
     while t < t_stop:
         if steps_here >= max_steps:
             _put(info, t, h, k_next)
@@ -252,7 +255,7 @@ def advance(
         if need_jac:
             fd_jacobian(kind, p, ip, y, f0, kl, ku, jac, ytmp, ftmp, fd_floor)
             stats[S_NJEV] += 1
-            stats[S_NFEV] += min(kl + ku + 1, n)
+            stats[S_NFEV] += n_colours(kind, n, kl, ku)
             need_jac = False
         inv = 1.0 / (h * GAMMA)
         for i in range(n):
@@ -361,11 +364,24 @@ def advance(
             stats[S_STEPS] += 1
             steps_here += 1
             need_jac = True
-            fac = 0.9 * (max(err, 1e-10)) ** (-0.2)
-            if fac > 6.0:
-                fac = 6.0
-            if fac < 0.2:
-                fac = 0.2
+            # predictive (Gustafsson) controller as in Hairer & Wanner's RODAS
+            quot = max(err, 1e-10) ** 0.2 / 0.9
+            if have_prev:
+                gus = (h_acc / h) * (max(err, 1e-10) ** 2 / err_acc) ** 0.2 / 0.9
+                if gus < 1.0 / 6.0:
+                    gus = 1.0 / 6.0
+                if gus > 5.0:
+                    gus = 5.0
+                if gus > quot:
+                    quot = gus
+            if quot < 1.0 / 6.0:
+                quot = 1.0 / 6.0
+            if quot > 5.0:
+                quot = 5.0
+            have_prev = True
+            h_acc = h
+            err_acc = max(1e-2, err)
+            fac = 1.0 / quot
             if rejected_last and fac > 1.0:
                 fac = 1.0
             rejected_last = False
