@@ -1,0 +1,119 @@
+"""simulate(): outputs, saving, resuming, failures, CLI; short runs of small fronts."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from aetools.errors import IntegrationError, ParameterError
+from simulator.cli import scenes_command, simulate_command
+from simulator.run import load_result, simulate
+from simulator.scene import load_scene, scene_from_toml
+
+SMALL = """
+model = "visco-elastic"
+[parameters]
+N = 6
+[initial]
+v = 0.9
+amplitude = 0.05
+[run]
+duration = 4.0
+transient = 1.0
+dt = 0.05
+[outputs]
+fields = true
+field_decimation = 4
+site = 2
+"""
+
+
+@pytest.fixture(scope="module")
+def small_result():
+    return simulate(scene_from_toml(SMALL, name="small"))
+
+
+def test_outputs_shapes_and_grid(small_result):
+    r = small_result
+    assert r.complete
+    assert r.R_AE.shape == (80,) and r.R_AE.dtype == np.float64
+    assert r.t0 == pytest.approx(1.0) and r.dt == 0.05
+    assert r.t_end == pytest.approx(1.0 + 79 * 0.05, abs=1e-12)
+    assert np.all(r.R_AE >= 0) and r.R_AE.max() > 0
+    assert r.v_field.shape == (20, 6) and r.X_field.shape == (20, 6)
+    assert r.site_v.shape == (80,)
+    # the field and the site trajectory are the same samples of the same state
+    np.testing.assert_allclose(r.v_field[:, 2], r.site_v[::4], rtol=0, atol=0)
+    assert r.stats["steps"] > 0 and r.stats["nfev"] > r.stats["steps"]
+
+
+def test_save_npz_csv_wav_and_resume(small_result, tmp_path):
+    r = small_result
+    npz = r.save(tmp_path / "out.npz")
+    with np.load(npz) as d:
+        assert set(d.files) >= {"R_AE", "dt", "t0", "scene", "state", "t_end", "v_field"}
+        assert d["R_AE"].ndim == 1 and d["dt"].ndim == 0 and d["scene"].ndim == 0
+        np.testing.assert_array_equal(d["R_AE"], r.R_AE)
+    assert not (tmp_path / "out.npz.partial").exists()
+    back = load_result(npz)
+    assert back.scene.parameters.N == 6
+    csv = r.save(tmp_path / "out.csv")
+    lines = csv.read_text().splitlines()
+    assert lines[0] == "t,R_AE" and len(lines) == 81
+    wav = r.save(tmp_path / "out.wav")  # 1/dt = 20 Hz
+    from scipy.io import wavfile
+
+    rate, data = wavfile.read(wav)
+    assert rate == 20 and data.dtype == np.float32 and data.size == 80
+    # resume: a continuation follows one long run within the integration error
+    cont = simulate(r.scene, duration=1.0, resume_from=npz)
+    assert cont.t0 == pytest.approx(r.t_end + r.dt)
+    long = simulate(r.scene, duration=5.0)
+    np.testing.assert_allclose(cont.R_AE, long.R_AE[80:], rtol=1e-3, atol=1e-12)
+
+
+def test_wav_refuses_non_integer_rate(small_result, tmp_path):
+    r = small_result
+    r2 = type(r)(**{**r.__dict__, "dt": 0.03})
+    with pytest.raises(ParameterError, match="integer sample rate"):
+        r2.save(tmp_path / "x.wav")
+
+
+def test_failure_reports_time_and_keeps_partial():
+    # a tolerance below double precision forces a step-size underflow
+    scene = scene_from_toml(SMALL)
+    scene.run.rtol = 1e-15  # below what double precision can deliver: the step underflows
+    scene.run.atol = 1e-300
+    with pytest.raises(IntegrationError) as info:
+        simulate(scene)
+    err = info.value
+    assert err.t is not None and "t =" in str(err)
+    assert err.partial is not None and not err.partial.complete
+
+
+def test_cli_simulate_and_scenes(tmp_path):
+    scene_file = tmp_path / "small.toml"
+    scene_file.write_text(SMALL)
+    out = tmp_path / "s.csv"
+    res = CliRunner().invoke(
+        simulate_command, [str(scene_file), "--duration", "1", "--out", str(out), "--no-progress"]
+    )
+    assert res.exit_code == 0, res.output
+    assert out.read_text().startswith("t,R_AE\n")
+    res = CliRunner().invoke(simulate_command, ["no_such_thing", "--no-progress"])
+    assert res.exit_code == 2 and "no such scene" in res.output
+    res = CliRunner().invoke(scenes_command, [])
+    assert res.exit_code == 0 and "ve_case1i" in res.output and "k0_case1i" in res.output
+
+
+def test_effect_switches_change_the_dynamics():
+    base = scene_from_toml(SMALL)
+    ref = simulate(base, duration=2.0).R_AE
+    for eff in ("ve_stiffness", "ve_term1", "ve_term2", "ve_term3", "roller"):
+        sc = load_scene("ve_case1i")
+        sc.__dict__.update(scene_from_toml(SMALL).__dict__)
+        setattr(sc.effects, eff, False)
+        other = simulate(sc, duration=2.0).R_AE
+        assert other.shape == ref.shape
+        assert not np.allclose(other, ref, rtol=1e-6, atol=0), eff
