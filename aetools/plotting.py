@@ -108,9 +108,8 @@ def _draw_conditional(ax: Any, cond: dict[str, Any], xline: dict | None, unit: s
 
 
 def _draw_lle(ax: Any, ly: dict[str, Any]) -> None:
-    curve = ly.get("divergence") or {}
-    k = np.asarray(curve.get("k", []), dtype=float)
-    y = np.asarray(curve.get("mean_log_distance", []), dtype=float)
+    k = np.asarray(ly.get("k") or [], dtype=float)
+    y = np.asarray(ly.get("log_divergence") or [], dtype=float)
     if k.size:
         ax.plot(k, y, ".", ms=3, color="C0", label="<ln d(k)>")
         fr = ly.get("fit_range")
@@ -142,11 +141,10 @@ def plot_analysis_dict(d: dict[str, Any], out: str | os.PathLike[str]) -> Path:
     plot_data = ex.get("plot") or {}
     ly = d.get("lyapunov")
     n_panels = 5 if ly else 4
-    fig = plt.figure(figsize=(11, 7.5))
-    gs = fig.add_gridspec(2, 6)
+    fig = plt.figure(figsize=(3.6 * (n_panels - 1), 7.5))
+    gs = fig.add_gridspec(2, n_panels - 1)
     ax_sig = fig.add_subplot(gs[0, :])
-    width = 6 // (n_panels - 1)
-    axes = [fig.add_subplot(gs[1, i * width : (i + 1) * width]) for i in range(n_panels - 1)]
+    axes = [fig.add_subplot(gs[1, i]) for i in range(n_panels - 1)]
     _draw_signal(ax_sig, d)
     unit = _time_label(d)
     if d["events"]["count"]:
