@@ -99,6 +99,23 @@ def type_iv(seed, n=60_000):
     return x
 
 
+def type_iv_low_level(seed, n=60_000, period=1200):
+    """Type IV whose quiescent regions still carry small fluctuations (as the k0 case 2(i)
+    simulation): triangular envelopes of ~18 bursts repeating every ``period`` samples."""
+    rng = np.random.default_rng(seed)
+    x = 0.003 * rng.random(n)
+    for i in range(100, n - period, period):
+        for j in range(i, i + period - 40, 40):
+            ph = (j - i) / (0.6 * period)
+            env = 1 - abs(2 * ph - 1) if ph <= 1 else 0.0
+            amp = max(env, 0.1) * rng.uniform(0.9, 1.1)
+            w = rng.uniform(10, 15)
+            k = np.arange(int(8 * w))
+            s = j + int(rng.integers(-5, 6))
+            x[s : s + k.size] += amp * (k / w) * np.exp(1 - k / w)
+    return x
+
+
 def ramp(seed, n=20_000):
     return np.linspace(0, 1, n) + 0.01 * np.random.default_rng(seed).random(n)
 
@@ -114,7 +131,7 @@ ARCHETYPES = {
     "I": [type_i, periodic_bursts_silence],
     "II": [type_ii, type_ii_chaos],
     "III": [type_iii],
-    "IV": [type_iv],
+    "IV": [type_iv, type_iv_low_level],
 }
 
 

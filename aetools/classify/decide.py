@@ -18,9 +18,14 @@ Conditions (features from :mod:`aetools.classify.features`):
 - ``R`` regular cycles: ``max(1 - ramp(cycle_interval_cv, 0.25, 0.5),
   ramp(envelope_periodicity, 0.3, 0.6))``.
 - ``T`` triangular envelope: ramp of ``triangularity`` 0.2 -> 0.5 (NaN counts as 0).
+- ``Mf`` many fluctuations per period: ramp of ``fluctuations_per_period`` 6 -> 10.
+- ``Sn`` nearly periodic: ramp of ``periodicity`` 0.60 -> 0.80.
 
-Scores: ``V = C S``; ``II = C Irr (1 - S)``; ``III = C Pc (1 - S)``;
-``IV = Q M R (0.6 + 0.4 T)``; ``I = Q (1 - M R)``.
+With ``E = C Sn Mf T`` (nearly periodic triangular envelopes of many fluctuations whose quiet
+regions still carry small fluctuations, as in the k0 case 2(i) simulation), the scores are
+``V = C S (1 - Mf)``; ``II = C Irr (1 - S) (1 - E)``; ``III = C Pc (1 - S) (1 - E)``;
+``IV = max(Q M R (0.6 + 0.4 T), E)``; ``I = Q (1 - M R)``. Type IV has two routes: cycles
+of many bursts between true silences, or ``E``.
 
 Silence decides first, as in the paper: type I is the front resting on the low-velocity branch
 between bursts, even when the bursts recur at regular intervals (k0 case 1(i), "non-chaotic";
@@ -147,13 +152,20 @@ def score_types(f: dict[str, float]) -> tuple[dict[str, float], dict[str, float]
     r_cv = 1.0 - _ramp(cv, 0.25, 0.5) if math.isfinite(cv) else 0.0
     r = max(r_cv, _ramp(f.get("envelope_periodicity", 0.0), 0.3, 0.6))
     t = _ramp(f.get("triangularity", math.nan), 0.2, 0.5)
-    cond = {"Q": q, "C": 1.0 - q, "S": s, "Pc": pc, "Irr": 1.0 - pc, "M": m, "R": r, "T": t}
+    mf = _ramp(f.get("fluctuations_per_period", math.nan), 6.0, 10.0)
+    sn = _ramp(f.get("periodicity", 0.0), 0.60, 0.80)
+    c = 1.0 - q
+    env_iv = c * sn * mf * t  # nearly periodic triangular envelopes, low-level quiet regions
+    cond = {
+        "Q": q, "C": c, "S": s, "Sn": sn, "Pc": pc, "Irr": 1.0 - pc, "M": m, "R": r, "T": t,
+        "Mf": mf,
+    }  # fmt: skip
     scores = {
         "I": q * (1.0 - m * r),
-        "II": (1.0 - q) * (1.0 - pc) * (1.0 - s),
-        "III": (1.0 - q) * pc * (1.0 - s),
-        "IV": q * m * r * (0.6 + 0.4 * t),
-        "V": (1.0 - q) * s,
+        "II": c * (1.0 - pc) * (1.0 - s) * (1.0 - env_iv),
+        "III": c * pc * (1.0 - s) * (1.0 - env_iv),
+        "IV": max(q * m * r * (0.6 + 0.4 * t), env_iv),
+        "V": c * s * (1.0 - mf),
     }
     lle = f.get("lle", math.nan)
     if math.isfinite(lle):
@@ -197,6 +209,13 @@ def _reason(kind: str, f: dict[str, float]) -> str:
             f"The signal is continuous (quiescent fraction {q}) with a periodic component "
             f"(autocorrelation peak {p}, envelope {pe}, period {period}) that is not a strict "
             "repetition."
+        )
+    if kind == "IV" and f.get("quiescent_fraction", 0.0) < 0.2:
+        return (
+            f"The signal is nearly periodic (autocorrelation peak {p} at {period}) with "
+            f"{_fmt(f, 'fluctuations_per_period', '.3g')} fluctuations per period: a "
+            f"rapidly fluctuating envelope (triangularity {_fmt(f, 'triangularity')}) "
+            "that repeats, not a single loop."
         )
     if kind == "IV":
         return (

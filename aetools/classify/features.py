@@ -24,6 +24,8 @@ Definitions (the symbols used in ``docs/classifier.md``):
   a multiple of the period is not taken); **period** its lag.
 - **fluctuation spacing** ``t_fl``: median spacing of the peaks of R_AE with a prominence of
   at least 10 % of the dynamic range.
+- **fluctuations per period**: ``period / t_fl``; about 1-2 for a periodic signal with a
+  single loop (type V), many for a periodic sequence of rapidly fluctuating bursts (type IV).
 - ``P_env``: the main autocorrelation peak of the **envelope** (running maximum then running
   mean over ``w_e = max(3, 2 tau_c, 3 t_fl, 2 s)``, ``s`` the median spacing of the bursts
   inside a cycle when the gaps have two scales, else 0). The envelope spans several
@@ -291,6 +293,7 @@ def compute_features(
         noise = math.sqrt((1.0 + _correlation_time(ac_env)) / n)
     else:
         s_env, lag_env, noise = 0.0, 0, math.nan
+    f["fluctuations_per_period"] = lag / t_fl if lag and np.isfinite(t_fl) else math.nan
     f["envelope_periodicity"] = s_env
     f["envelope_period"] = lag_env * dt if lag_env else math.nan
     f["envelope_acf_noise"] = noise
@@ -350,6 +353,7 @@ def _undefined_features() -> dict[str, float]:
         "period": nan,
         "envelope_window": nan,
         "fluctuation_spacing": nan,
+        "fluctuations_per_period": nan,
         "envelope_periodicity": 0.0,
         "envelope_period": nan,
         "envelope_acf_noise": nan,
