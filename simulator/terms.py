@@ -332,3 +332,272 @@ def n_colours(kind, n, kl, ku):
 
 
 __all__ = ["rhs", "observe", "fd_jacobian", "dphi", "make_peel_vectors"]
+
+
+@njit(cache=True, inline="always")
+def _acc(jac, kl, row, col, val):
+    jac[row, col - row + kl] += val
+
+
+@njit(cache=True)
+def _peel_jac(p, ip, y, jac, kl, off, roller):
+    """Analytic Jacobian of :func:`_peel_rhs` (the same guards, their derivatives where the
+    guard is active are those of the guarded expression) added into ``jac`` at state offset
+    ``off``. Derivation: chain rule through the per-site inputs X_{i-1,i,i+1}, v_i, alpha_i,
+    omega_i and Xdot_{i-1,i,i+1}, with Xdot_j = (V - v_j) v_c + R g_j s_j omega_j."""
+    n = ip[IP_N]
+    nv = 4 if roller else 2
+    V = p[P_V]
+    vc = p[P_VC]
+    Cf = p[P_CF]
+    R = p[P_R]
+    ll = p[P_L]
+    gam = p[P_GAMMA]
+    k0 = p[P_K0]
+    kg0 = p[P_KG0]
+    dk = p[P_DK]
+    tau = p[P_TAU]
+    ve_k = ip[IP_VE_K] != 0
+    ve1 = ip[IP_VE1] != 0
+    ve2 = ip[IP_VE2] != 0
+    ve3 = ip[IP_VE3] != 0
+    keep_den = ip[IP_DEN] != 0
+    need_e = ve_k or ve1 or ve2 or ve3 or keep_den
+    xd = np.empty(n)
+    ss = np.zeros(n)
+    cc = np.ones(n)
+    gg = np.ones(n)
+    LL = np.ones(n)
+    QQ = np.zeros(n)
+    xda = np.zeros(n)  # d Xdot / d alpha
+    xdw = np.zeros(n)  # d Xdot / d omega
+    for i in range(n):
+        v = y[off + nv * i + 1]
+        if roller:
+            a = y[off + nv * i + 2]
+            w = y[off + nv * i + 3]
+            s = math.sin(a)
+            c = math.cos(a)
+            L = math.sqrt(ll * ll + R * R - 2.0 * ll * R * c)
+            g = ll / L
+            Q = c - R * ll * s * s / (L * L)
+            ss[i] = s
+            cc[i] = c
+            gg[i] = g
+            LL[i] = L
+            QQ[i] = Q
+            xd[i] = (V - v) * vc + R * g * s * w
+            xda[i] = R * w * g * Q
+            xdw[i] = R * g * s
+        else:
+            xd[i] = (V - v) * vc
+    A1 = dk / (2.0 * tau * vc)
+    A2 = dk / (tau * vc)
+    A3 = dk / (2.0 * tau)
+    A4 = dk / (2.0 * tau * vc * vc)
+    for i in range(n):
+        im = i - 1 if i > 0 else 0
+        iq = i + 1 if i < n - 1 else n - 1
+        rX = off + nv * i
+        rv = rX + 1
+        X = y[rX]
+        v = y[rv]
+        Xm = y[off + nv * im]
+        Xp = y[off + nv * iq]
+        lapX = Xp - 2.0 * X + Xm
+        gX = 0.5 * (Xp - Xm)
+        ph = phi(v)
+        dph = dphi(v)
+        s = ss[i]
+        g = gg[i]
+        gs = g * s
+        gsa = g * QQ[i]  # d(g s)/d alpha
+        den1 = 1.0 + gs
+        den1_free = True
+        if roller and den1 < DEN_MIN:
+            den1 = DEN_MIN
+            den1_free = False
+        # partial derivatives of G with respect to the local inputs
+        gXc = 0.0  # dG/dX_i
+        gXg = 0.0  # dG/d gX  (gX = (X_{i+1} - X_{i-1}) / 2)
+        gv = 0.0
+        gxd0 = 2.0 * gam
+        gxdg = 0.0  # dG/d gXd
+        k = k0
+        dkX = 0.0
+        dkv = 0.0
+        D = 1.0
+        DX = 0.0
+        Dg = 0.0
+        Dv = 0.0
+        G = 0.0
+        if need_e:
+            vfree = v > V_TINY
+            vg = v if vfree else V_TINY
+            arg = X / (vg * tau)
+            ex = -arg
+            efree = True
+            if ex > EXP_MAX:
+                ex = EXP_MAX
+                efree = False
+            e = math.exp(ex)
+            deX = -e / (vg * tau) if efree else 0.0
+            dev = e * arg / vg if (efree and vfree) else 0.0
+            dargX = 1.0 / (vg * tau)
+            dargv = -arg / vg if vfree else 0.0
+            dvg = 1.0 if vfree else 0.0
+            gXd = 0.5 * (xd[iq] - xd[im])
+            if ve_k:
+                k = kg0 + dk * e
+                dkX = dk * deX
+                dkv = dk * dev
+            if ve1:
+                base = A1 / (vg * vg)
+                t1 = base * xd[i] * gX * gX * e * (1.0 - arg)
+                G += t1
+                gxd0 += base * gX * gX * e * (1.0 - arg)
+                gXg += 2.0 * base * xd[i] * gX * e * (1.0 - arg)
+                gXc += base * xd[i] * gX * gX * (deX * (1.0 - arg) - e * dargX)
+                gv += (
+                    A1
+                    * xd[i]
+                    * gX
+                    * gX
+                    * (
+                        (dev * (1.0 - arg) - e * dargv) / (vg * vg)
+                        - 2.0 * e * (1.0 - arg) * dvg / (vg * vg * vg)
+                    )
+                )
+            if ve2:
+                base = A2 / (vg * vg)
+                G += base * X * gX * gXd * e
+                gXc += base * gX * gXd * (e + X * deX)
+                gXg += base * X * gXd * e
+                gxdg += base * X * gX * e
+                gv += A2 * X * gX * gXd * (dev / (vg * vg) - 2.0 * e * dvg / (vg * vg * vg))
+            if ve3:
+                G -= A3 * gX * gX * e / vg
+                gXc -= A3 * gX * gX * deX / vg
+                gXg -= 2.0 * A3 * gX * e / vg
+                gv -= A3 * gX * gX * (dev / vg - e * dvg / (vg * vg))
+            if keep_den:
+                fac = X / tau - 2.0 * vg
+                v4 = vg**4
+                P = X * gX * gX * e * fac / v4
+                D = 1.0 - A4 * P
+                PX = gX * gX * (e * fac + X * deX * fac + X * e / tau) / v4
+                Pg = 2.0 * X * gX * e * fac / v4
+                Pv = (
+                    X
+                    * gX
+                    * gX
+                    * (dev * fac / v4 - 2.0 * e * dvg / v4 - 4.0 * e * fac * dvg / (v4 * vg))
+                )
+                DX = -A4 * PX
+                Dg = -A4 * Pg
+                Dv = -A4 * Pv
+        lapXd = xd[iq] - 2.0 * xd[i] + xd[im]
+        G += X - k * lapX - ph / den1 - gam * lapXd
+        gXc += 1.0 + 2.0 * k - lapX * dkX
+        gXp = -k  # dG/dX_{i+1} through the Laplacian (gX part added below)
+        gv += -lapX * dkv - dph / den1
+        ga = ph * gsa / (den1 * den1) if (roller and den1_free) else 0.0
+        gxdp = -gam
+        if roller:
+            c = cc[i]
+            L = LL[i]
+            w = y[rX + 3]
+            Q = QQ[i]
+            num = G + R * g * w * w * Q - Cf * R * R * gs * gs * ph / den1
+            den = D + gs
+            dfree = True
+            if abs(den) < DEN_MIN:
+                den = DEN_MIN if den >= 0.0 else -DEN_MIN
+                dfree = False
+            q = num / den
+            # d num / d (alpha, omega, v) beyond G
+            dgA = -g * R * ll * s / (L * L)
+            dQA = -s - 2.0 * R * ll * s * c / (L * L) + 2.0 * R * R * ll * ll * s * s * s / L**4
+            na = ga + R * w * w * (dgA * Q + g * dQA)
+            if den1_free:
+                na -= Cf * R * R * ph * gsa * gs * (2.0 * den1 - gs) / (den1 * den1)
+            nw = 2.0 * R * g * w * Q
+            nv_ = gv - Cf * R * R * gs * gs * dph / den1
+            # d den
+            da_ = gsa if dfree else 0.0
+            dX_ = DX if dfree else 0.0
+            dg_ = Dg if dfree else 0.0
+            dv_ = Dv if dfree else 0.0
+            # dq = (dnum - q dden) / den, for each local input
+            qXc = (gXc - q * dX_) / den
+            qXg = (gXg - q * dg_) / den
+            qXp = gXp / den
+            qv = (nv_ - q * dv_) / den
+            qa = (na - q * da_) / den
+            qw = nw / den
+            qxd0 = gxd0 / den
+            qxdp = gxdp / den
+            qxdg = gxdg / den
+            rw = rX + 3
+            # F_v = q / vc ; F_w = -q / R - Cf R gs ph / den1
+            wa_extra = -Cf * R * ph * gsa / (den1 * den1) if den1_free else 0.0
+            wv_extra = -Cf * R * gs * dph / den1
+            for row, sc, xa, xv in ((rv, 1.0 / vc, 0.0, 0.0), (rw, -1.0 / R, wa_extra, wv_extra)):
+                _acc(jac, kl, row, rX, sc * qXc)
+                _acc(jac, kl, row, off + nv * iq, sc * (qXp + 0.5 * qXg))
+                _acc(jac, kl, row, off + nv * im, sc * (qXp - 0.5 * qXg))
+                _acc(jac, kl, row, rv, sc * qv + xv)
+                _acc(jac, kl, row, rX + 2, sc * qa + xa)
+                _acc(jac, kl, row, rX + 3, sc * qw)
+                # through Xdot_i, Xdot_{i+1}, Xdot_{i-1}
+                for j, dq in ((i, qxd0), (iq, qxdp + 0.5 * qxdg), (im, qxdp - 0.5 * qxdg)):
+                    cj = off + nv * j
+                    _acc(jac, kl, row, cj + 1, sc * dq * (-vc))
+                    _acc(jac, kl, row, cj + 2, sc * dq * xda[j])
+                    _acc(jac, kl, row, cj + 3, sc * dq * xdw[j])
+            # dX/dt = Xdot_i, dalpha/dt = omega_i
+            _acc(jac, kl, rX, rv, -vc)
+            _acc(jac, kl, rX, rX + 2, xda[i])
+            _acc(jac, kl, rX, rX + 3, xdw[i])
+            _acc(jac, kl, rX + 2, rX + 3, 1.0)
+        else:
+            dfree = True
+            if abs(D) < DEN_MIN:
+                D = DEN_MIN if D >= 0.0 else -DEN_MIN
+                dfree = False
+            q = G / D
+            dX_ = DX if dfree else 0.0
+            dg_ = Dg if dfree else 0.0
+            dv_ = Dv if dfree else 0.0
+            sc = 1.0 / vc
+            _acc(jac, kl, rv, rX, sc * (gXc - q * dX_) / D)
+            _acc(jac, kl, rv, off + nv * iq, sc * (gXp + 0.5 * (gXg - q * dg_)) / D)
+            _acc(jac, kl, rv, off + nv * im, sc * (gXp - 0.5 * (gXg - q * dg_)) / D)
+            _acc(jac, kl, rv, rv, sc * (gv - q * dv_) / D)
+            for j, dq in ((i, gxd0), (iq, gxdp + 0.5 * gxdg), (im, gxdp - 0.5 * gxdg)):
+                _acc(jac, kl, rv, off + nv * j + 1, sc * dq / D * (-vc))
+            _acc(jac, kl, rX, rv, -vc)
+
+
+@njit(cache=True)
+def jacobian(kind, p, ip, y, f0, kl, ku, jac, ytmp, ftmp, floor):
+    """Banded Jacobian of :func:`rhs` into ``jac`` (row-band ``jac[i, j - i + kl]``).
+
+    Analytic for the peel model (:func:`_peel_jac`; one pass, about the cost of two RHS
+    evaluations), coloured finite differences (:func:`fd_jacobian`) for the test systems.
+    Returns the number of RHS evaluations used.
+    """
+    if kind == KIND_PEEL or kind == KIND_PEEL_FIXED_ROLLER:
+        roller = kind == KIND_PEEL
+        for i in range(jac.shape[0]):
+            for o in range(jac.shape[1]):
+                jac[i, o] = 0.0
+        if ip[IP_PAIR] != 0:
+            m = ip[IP_NSTATE]
+            _peel_jac(p, ip, y, jac, kl, 0, roller)
+            _peel_jac(p, ip, y, jac, kl, m, roller)
+        else:
+            _peel_jac(p, ip, y, jac, kl, 0, roller)
+        return 0
+    fd_jacobian(kind, p, ip, y, f0, kl, ku, jac, ytmp, ftmp, floor)
+    return n_colours(kind, y.size, kl, ku)

@@ -140,3 +140,56 @@ def test_short_horizon_matches_scipy_radau(preset, roller):
     assert v_ref.max() > 2.0, "the window must contain a slip (v on the right branch)"
     scale = np.maximum(np.abs(ref.y.T), 1e-3)
     assert np.max(np.abs(sol.site - ref.y.T) / scale) < 1e-4
+
+
+@pytest.mark.parametrize(
+    "roller,den,ve",
+    [
+        (True, False, True),
+        (True, True, True),
+        (False, True, True),
+        (False, False, False),
+        (True, False, False),
+    ],
+)
+def test_analytic_jacobian_matches_central_differences(roller, den, ve):
+    scene = load_scene("ve_case1i")
+    scene.parameters.N = 6
+    scene.effects.roller = roller
+    scene.effects.keep_denominator = den
+    for name in ("ve_stiffness", "ve_term1", "ve_term2", "ve_term3"):
+        setattr(scene.effects, name, ve)
+    prob, nv = build_problem(scene)
+    rng = np.random.default_rng(3)
+    y = prob.y0.copy()
+    y[0::nv] = rng.uniform(0.5, 1.0, 6)
+    y[1::nv] = rng.uniform(0.2, 3.0, 6)
+    if roller:
+        y[2::nv] = rng.uniform(-0.1, 0.1, 6)
+        y[3::nv] = rng.uniform(-0.05, 0.05, 6)
+    n, kl = y.size, prob.kl
+    f0 = np.empty(n)
+    terms.rhs(prob.kind, prob.p, prob.ip, y, f0)
+    jb = np.zeros((n, 2 * kl + 1))
+    used = terms.jacobian(
+        prob.kind, prob.p, prob.ip, y, f0, kl, kl, jb, np.empty(n), np.empty(n), 1e-3
+    )
+    assert used == 0  # analytic: no RHS evaluations
+    ref = np.zeros((n, n))
+    for j in range(n):
+        hh = 1e-6 * max(abs(y[j]), 1e-2)
+        fp, fm = np.empty(n), np.empty(n)
+        yp, ym = y.copy(), y.copy()
+        yp[j] += hh
+        ym[j] -= hh
+        terms.rhs(prob.kind, prob.p, prob.ip, yp, fp)
+        terms.rhs(prob.kind, prob.p, prob.ip, ym, fm)
+        ref[:, j] = (fp - fm) / (2 * hh)
+    dense = np.zeros((n, n))
+    for i in range(n):
+        for j in range(max(0, i - kl), min(n, i + kl + 1)):
+            dense[i, j] = jb[i, j - i + kl]
+    scale = np.abs(ref).max(axis=1, keepdims=True)
+    assert np.max(np.abs(dense - ref) / scale) < 1e-6
+    # and nothing outside the band
+    assert np.all(ref[np.abs(np.subtract.outer(np.arange(n), np.arange(n))) > kl] == 0)

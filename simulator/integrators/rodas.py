@@ -8,7 +8,8 @@ coefficients are in the transformed form of Hairer & Wanner, *Solving ODEs II*, 
     (I / (h gamma) - J) u_i = f(y + sum_j a_ij u_j) + sum_j (c_ij / h) u_j,
 
 the new solution is ``y + sum_j a_8j u_j + u_8`` and the local error estimate is ``u_8``
-(stiffly accurate, embedded order 4). One Jacobian (coloured finite differences, banded), one
+(stiffly accurate, embedded order 4). One Jacobian (analytic for the peel model, coloured
+finite differences otherwise; banded), one
 banded LU and eight banded solves per attempted step; no Newton iteration.
 
 Output lands exactly on the sampling grid ``t_k = t0 + k dt`` by cubic Hermite interpolation
@@ -27,7 +28,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..terms import fd_jacobian, n_colours, observe, rhs
+from ..terms import jacobian, observe, rhs
 from .banded import band_lu, band_solve
 
 _A_LOWER = (
@@ -253,9 +254,8 @@ def advance(
             _put(info, t, hsave, k_next)
             return UNDERFLOW, t, h, k_next
         if need_jac:
-            fd_jacobian(kind, p, ip, y, f0, kl, ku, jac, ytmp, ftmp, fd_floor)
+            stats[S_NFEV] += jacobian(kind, p, ip, y, f0, kl, ku, jac, ytmp, ftmp, fd_floor)
             stats[S_NJEV] += 1
-            stats[S_NFEV] += n_colours(kind, n, kl, ku)
             need_jac = False
         inv = 1.0 / (h * GAMMA)
         for i in range(n):
