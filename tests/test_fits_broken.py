@@ -64,13 +64,10 @@ def test_broken_mle_matches_generic_optimiser():
         a1, a2, lb = p
         if not 0.1 < lb < np.log(1e4) - 0.1:
             return 1e300
-        dens = lambda y: (
-            np.exp((1 - a1) * y)
-            if y < lb
-            else np.exp(  # noqa: E731
-                (a2 - a1) * lb + (1 - a2) * y
-            )
-        )
+
+        def dens(y, a1=a1, a2=a2, lb=lb):
+            return np.exp((1 - a1) * y) if y < lb else np.exp((a2 - a1) * lb + (1 - a2) * y)
+
         z = integrate.quad(dens, 0, lb)[0] + integrate.quad(dens, lb, np.log(1e4))[0]
         t = np.where(lx < lb, -a1 * lx, (a2 - a1) * lb - a2 * lx)
         return -(t.sum() - x.size * np.log(z))
@@ -115,7 +112,7 @@ def test_broken_pdf_cdf_consistent():
 
 def test_many_matches_single_fit():
     rows = [np.sort(np.log(sample_power_law(800, 0.8, 1.0, 1e3, seed=s))) for s in range(3)]
-    many = broken_max_loglik_many(np.stack(rows), 1.0, 1e3, False)
+    many = broken_max_loglik_many(np.stack(rows), 1.0, 1e3, False)[0]
     one = [fit_broken_power_law(np.exp(r), 1.0, 1e3).loglik for r in rows]
     # the batched version gives every row the point count of the widest row's grid, so the
     # maxima differ only by the grid's resolution of the (kinked) profile

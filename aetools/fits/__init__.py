@@ -9,7 +9,17 @@ slopes), :mod:`~aetools.fits.bootstrap` and :mod:`~aetools.fits.report` (pipelin
 
 from __future__ import annotations
 
+from aetools.fits.broken import (
+    BrokenPowerLawFit,
+    SmoothDurationFit,
+    fit_broken_power_law,
+    fit_smooth_duration,
+)
+from aetools.fits.compare import ModelComparison, compare_single_broken
+from aetools.fits.lsq import LsqSlope, lsq_exponent
 from aetools.fits.powerlaw_mle import PowerLawFit, fit_power_law, power_law_cdf
+from aetools.fits.range_selection import RangeSelection, select_range, select_two_stage_range
+from aetools.fits.report import ExponentReport, QuantityExponents, fit_event_exponents
 from aetools.fits.sampling import (
     sample_broken_power_law,
     sample_power_law,
@@ -17,6 +27,20 @@ from aetools.fits.sampling import (
 )
 
 __all__ = [
+    "BrokenPowerLawFit",
+    "ExponentReport",
+    "LsqSlope",
+    "ModelComparison",
+    "QuantityExponents",
+    "RangeSelection",
+    "SmoothDurationFit",
+    "compare_single_broken",
+    "fit_broken_power_law",
+    "fit_event_exponents",
+    "fit_smooth_duration",
+    "lsq_exponent",
+    "select_range",
+    "select_two_stage_range",
     "PowerLawFit",
     "fit_power_law",
     "power_law_cdf",

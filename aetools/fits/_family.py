@@ -10,8 +10,8 @@ exponential family with sufficient statistic ``log x``, ``d log Z / da = -E[log 
 Continuous pieces use closed forms in ``t = (1 - a) log(hi / lo)`` written so that nothing divides
 by ``1 - a``: ``Z = lo**(1-a) * log(hi/lo) * expm1(t)/t``, and ``expm1(t)/t -> 1`` as ``a -> 1``
 (series below ``|t| < 1e-2``). Discrete pieces sum the first ``_M0`` integers directly and the
-rest by Euler-Maclaurin (integral from the continuous closed forms plus the endpoint and first
-derivative corrections); with ``_M0 = 256`` the truncation error is below 1e-10 relative.
+rest by Euler-Maclaurin (integral from the continuous closed forms plus the endpoint, first-
+and third-derivative corrections); with ``_M0 = 32`` the truncation error is ~1e-11 relative.
 All functions broadcast over arrays of ``a``, ``lo``, ``hi``.
 """
 
@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 _SMALL = 1e-2  # below this |t| the series forms are used
-_M0 = 256  # integers summed directly in a discrete piece before Euler-Maclaurin takes over
+_M0 = 32  # integers summed directly in a discrete piece before Euler-Maclaurin takes over
 A_LIMIT = 40.0  # exponents are clipped to [-A_LIMIT, A_LIMIT] inside the moment functions
 
 
@@ -108,23 +108,35 @@ def discrete_moments(a, lo, hi):
         i1 = i0 * mz
         i2 = i0 * (v + mz * mz)
 
-        def f_and_df(kk):
+        def f_and_d(kk):
             zz = np.log(kk) - llo
             e = np.exp(-at * zz)
+            a2, a3 = at * at, at**3
             f = (e, e * zz, e * zz * zz)
-            d = (-at * e / kk, e * (1.0 - at * zz) / kk, e * (2.0 * zz - at * zz * zz) / kk)
-            return f, d
+            # D^m g_j with D = d/dz, g_j = e^{-a z} z^j
+            d1 = (-at * e, (1.0 - at * zz) * e, (2.0 * zz - at * zz * zz) * e)
+            d2 = (a2 * e, (-2.0 * at + a2 * zz) * e, (2.0 - 4.0 * at * zz + a2 * zz * zz) * e)
+            d3 = (-a3 * e, (3.0 * a2 - a3 * zz) * e, (-6.0 * at + 6.0 * a2 * zz - a3 * zz * zz) * e)
+            fp = tuple(d / kk for d in d1)  # f' = D g / k
+            fppp = tuple((d3[j] - 3.0 * d2[j] + 2.0 * d1[j]) / kk**3 for j in range(3))
+            return f, fp, fppp
 
-        (fa0, fa1, fa2), (da0, da1, da2) = f_and_df(k0)
-        (fb0, fb1, fb2), (db0, db1, db2) = f_and_df(np.where(single, k0, kh))
+        fa, dpa, dta = f_and_d(k0)
+        fb, dpb, dtb = f_and_d(np.where(single, k0, kh))
         half = np.where(single, 0.0, 0.5)
-        # single-point tail: just f(k0)
-        t0 = np.where(single, fa0, i0 + half * (fa0 + fb0) + (db0 - da0) / 12.0)
-        t1 = np.where(single, fa1, i1 + half * (fa1 + fb1) + (db1 - da1) / 12.0)
-        t2 = np.where(single, fa2, i2 + half * (fa2 + fb2) + (db2 - da2) / 12.0)
-        s0 = s0 + np.where(tail, t0, 0.0)
-        s1 = s1 + np.where(tail, t1, 0.0)
-        s2 = s2 + np.where(tail, t2, 0.0)
+        ints = (i0, i1, i2)
+        tails = []
+        for j in range(3):
+            em = (
+                ints[j]
+                + half * (fa[j] + fb[j])
+                + (dpb[j] - dpa[j]) / 12.0
+                - (dtb[j] - dta[j]) / 720.0
+            )
+            tails.append(np.where(single, fa[j], em))  # single-point tail: just f(k0)
+        s0 = s0 + np.where(tail, tails[0], 0.0)
+        s1 = s1 + np.where(tail, tails[1], 0.0)
+        s2 = s2 + np.where(tail, tails[2], 0.0)
 
     mz = s1 / s0
     var = np.maximum(s2 / s0 - mz * mz, 0.0)
@@ -200,7 +212,13 @@ def discrete_cdf(k, a: float, kmin: float, kmax: float) -> np.ndarray:
             integ = np.exp(lz + a * llo)
             f0 = np.exp(-a * (np.log(k0) - llo))
             ft = np.exp(-a * (np.log(kt) - llo))
-            tail = integ + 0.5 * (f0 + ft) + (-a * ft / kt + a * f0 / k0) / 12.0
+            c3 = -a * (a + 1.0) * (a + 2.0)  # third derivative = c3 f / k^3 for f = (k/lo)^-a
+            tail = (
+                integ
+                + 0.5 * (f0 + ft)
+                + (-a * ft / kt + a * f0 / k0) / 12.0
+                - c3 * (ft / kt**3 - f0 / k0**3) / 720.0
+            )
             tail = np.where(kk == k0, f0, tail)
             out = np.where(inhead, out, cw[-1] + tail)
         return out

@@ -209,12 +209,13 @@ def broken_max_loglik_many(
     resolution: int = 20,
     min_stage: int = 20,
     a0=1.0,
-) -> np.ndarray:
-    """Maximised broken-law log-likelihood of many samples at once (for bootstraps).
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Broken-law MLE of many samples at once (for parametric bootstraps).
 
     ``Y`` is a (B, n) array of sorted ``log x`` rows, all inside ``[xmin, xmax]``. The same grid
     rule and refinement as :func:`fit_broken_power_law` is applied to every row, with all rows'
-    profiles solved in one vectorised Newton iteration. Returns the (B,) maxima.
+    profiles solved in one vectorised Newton iteration. Returns ``(loglik, alpha1, alpha2,
+    xbreak)``, each of shape (B,).
     """
     B, n = Y.shape
     P = np.concatenate([np.zeros((B, 1)), np.cumsum(Y, axis=1)], axis=1)
@@ -222,8 +223,9 @@ def broken_max_loglik_many(
     hi_l = np.maximum(hi_l, lo_l + 1e-9)
     ng = max(3, int(math.ceil(np.max(hi_l - lo_l) / math.log(10) * resolution)) + 1)
     u = np.linspace(0.0, 1.0, ng)
+    start = np.broadcast_to(np.asarray(a0, dtype=float), (B,))
 
-    def solve(G, start):
+    def solve(G):
         t1 = np.empty_like(G)
         t2 = np.empty_like(G)
         for b in range(B):
@@ -231,18 +233,26 @@ def broken_max_loglik_many(
         a1, a2, ll = _newton(
             t1.ravel(), t2.ravel(), n, G.ravel(), xmin, xmax, discrete, np.repeat(start, G.shape[1])
         )
-        return a1.reshape(G.shape), ll.reshape(G.shape)
+        return a1.reshape(G.shape), a2.reshape(G.shape), ll.reshape(G.shape)
 
     G = lo_l[:, None] + (hi_l - lo_l)[:, None] * u[None, :]
-    a1, ll = solve(G, np.broadcast_to(np.asarray(a0, dtype=float), (B,)))
+    a1, a2, ll = solve(G)
+    r = np.arange(B)
     i = np.argmax(ll, axis=1)
     step = (hi_l - lo_l) / (ng - 1)
-    best = G[np.arange(B), i]
+    best = G[r, i]
     f_lo = np.maximum(lo_l, best - step)
     f_hi = np.minimum(hi_l, best + step)
     F = f_lo[:, None] + (f_hi - f_lo)[:, None] * np.linspace(0.0, 1.0, 21)[None, :]
-    _, fll = solve(F, np.broadcast_to(np.asarray(a0, dtype=float), (B,)))
-    return np.maximum(fll.max(axis=1), ll.max(axis=1))
+    fa1, fa2, fll = solve(F)
+    j = np.argmax(fll, axis=1)
+    fine = fll[r, j] >= ll[r, i]
+    return (
+        np.where(fine, fll[r, j], ll[r, i]),
+        np.where(fine, fa1[r, j], a1[r, i]),
+        np.where(fine, fa2[r, j], a2[r, i]),
+        np.exp(np.where(fine, F[r, j], G[r, i])),
+    )
 
 
 def _fisher(a1, a2, lstar, xmin, xmax, discrete) -> np.ndarray:
@@ -592,3 +602,89 @@ def smooth_pdf(t, beta, tstar, tmin, tmax, discrete=True):
     lt = np.log(np.clip(t, tmin, tmax))
     p = np.exp(-beta * lt - np.logaddexp(0.0, 2.0 * (lt - ls)) - lz)
     return np.where((t >= tmin) & (t <= tmax), p, 0.0)
+
+
+def broken_fit_weighted(
+    y_sorted: np.ndarray,
+    W: np.ndarray,
+    grid: np.ndarray,
+    xmin: float,
+    xmax: float,
+    discrete: bool,
+    a0: float = 1.0,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Broken-law MLE for many weightings of one sorted sample (Poisson bootstrap).
+
+    Parameters
+    ----------
+    y_sorted
+        Sorted ``log x`` of the data in range, shape (n,).
+    W
+        Non-negative event weights, shape (B, n) (e.g. Poisson(1) counts: row b is one
+        bootstrap resample). The weighted log-likelihood is that of the resample.
+    grid
+        Coarse grid of ``log x*`` shared by all rows (e.g. ``log(fit.profile_x)`` of the fit to
+        the data); each row's best point is refined on a 21-point local grid.
+    xmin, xmax, discrete
+        Range and support, as in :func:`fit_broken_power_law`.
+    a0
+        Starting exponent.
+
+    Returns
+    -------
+    ``(alpha1, alpha2, xbreak, loglik)``, each of shape (B,).
+    """
+    B, n = W.shape
+    grid = np.unique(np.asarray(grid, dtype=float))
+    PW = np.concatenate([np.zeros((B, 1)), np.cumsum(W, axis=1)], axis=1)
+    PY = np.concatenate([np.zeros((B, 1)), np.cumsum(W * y_sorted[None, :], axis=1)], axis=1)
+    nw = PW[:, -1]
+
+    def stats_at(G):
+        idx = np.empty(G.shape, dtype=np.int64)
+        for b in range(B):
+            idx[b] = np.searchsorted(y_sorted, G[b], side="left")
+        rows = np.arange(B)[:, None]
+        s_below = PY[rows, idx]
+        n2 = nw[:, None] - PW[rows, idx]
+        return s_below + n2 * G, (PY[:, -1:] - s_below) - n2 * G
+
+    def solve(G):
+        t1, t2 = stats_at(G)
+        nn = np.repeat(nw, G.shape[1])
+        a1, a2, ll = _newton(
+            t1.ravel(), t2.ravel(), nn, G.ravel(), xmin, xmax, discrete, np.full(G.size, float(a0))
+        )
+        return a1.reshape(G.shape), a2.reshape(G.shape), ll.reshape(G.shape)
+
+    G = np.broadcast_to(grid, (B, grid.size))
+    a1, a2, ll = solve(G)
+    i = np.argmax(ll, axis=1)
+    step = np.max(np.diff(grid)) if grid.size > 1 else 0.1
+    best = grid[i]
+    f_lo = np.maximum(grid[0], best - step)
+    f_hi = np.minimum(grid[-1], best + step)
+    F = f_lo[:, None] + (f_hi - f_lo)[:, None] * np.linspace(0.0, 1.0, 21)[None, :]
+    fa1, fa2, fll = solve(F)
+    r = np.arange(B)
+    j = np.argmax(fll, axis=1)
+    use_fine = fll[r, j] >= ll[r, i]
+    return (
+        np.where(use_fine, fa1[r, j], a1[r, i]),
+        np.where(use_fine, fa2[r, j], a2[r, i]),
+        np.exp(np.where(use_fine, F[r, j], G[r, i])),
+        np.maximum(fll[r, j], ll[r, i]),
+    )
+
+
+def plausible_grid(fit: BrokenPowerLawFit, max_deviance: float = 25.0) -> np.ndarray:
+    """The profile grid points (``log x*``) whose deviance ``2 (l_max - l(x*))`` is at most
+    ``max_deviance`` (25: far beyond the 95% cut of 3.84), at least 3 on each side of the
+    maximum. A bootstrap that searches x* there costs a fraction of a full profile; resamples
+    almost never move the maximum outside it."""
+    lg = np.log(fit.profile_x)
+    dev = 2.0 * (fit.loglik - fit.profile_loglik)
+    keep = dev <= max_deviance
+    i = int(np.argmin(dev))
+    keep[max(0, i - 3) : i + 4] = True
+    return np.unique(lg[keep])

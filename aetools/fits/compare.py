@@ -27,7 +27,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from tqdm.auto import tqdm
 
-from aetools.errors import FitError, ParameterError
+from aetools.errors import ParameterError
 from aetools.fits.broken import (
     BrokenPowerLawFit,
     broken_cdf,
@@ -160,7 +160,7 @@ def lr_pvalue(
                 resolution=resolution,
                 min_stage=min_stage,
                 a0=single.alpha,
-            )
+            )[0]
             lrs.append(2.0 * (ll2 - ll1))
             bar.update(m)
     lrs = np.concatenate(lrs) if lrs else np.empty(0)
@@ -190,44 +190,64 @@ def gof_pvalue(
     if n_boot <= 0:
         return d_obs, float("nan")
     rng = np.random.default_rng(seed)
-    exceed = valid = 0
-    for _ in tqdm(range(n_boot), desc="GOF bootstrap", disable=not progress, leave=False):
-        try:
+    d_b = []
+    with tqdm(total=n_boot, desc="GOF bootstrap", disable=not progress, leave=False) as bar:
+        for start in range(0, n_boot, 25):
+            m = min(25, n_boot - start)
             if broken:
-                xb = np.sort(
-                    sample_broken_power_law(
-                        fit.n,
-                        fit.alpha1,
-                        fit.alpha2,
-                        fit.xbreak,
-                        fit.xmin,
-                        fit.xmax,
-                        discrete=fit.discrete,
-                        seed=rng,
-                    )
+                xb = np.stack(
+                    [
+                        sample_broken_power_law(
+                            fit.n,
+                            fit.alpha1,
+                            fit.alpha2,
+                            fit.xbreak,
+                            fit.xmin,
+                            fit.xmax,
+                            discrete=fit.discrete,
+                            seed=rng,
+                        )
+                        for _ in range(m)
+                    ]
                 )
-                fb = fit_broken_power_law(
-                    xb,
+                Y = np.sort(np.log(xb), axis=1)
+                _, a1, a2, xbk = broken_max_loglik_many(
+                    Y,
                     fit.xmin,
                     fit.xmax,
-                    discrete=fit.discrete,
+                    fit.discrete,
                     resolution=resolution,
                     min_stage=min_stage,
+                    a0=fit.alpha1,
                 )
-                d = ks_broken(xb, fb)
-            else:
-                xb = np.sort(
-                    sample_power_law(
-                        fit.n, fit.alpha, fit.xmin, fit.xmax, discrete=fit.discrete, seed=rng
+                for r in range(m):
+                    p = (a1[r], a2[r], xbk[r])
+                    d_b.append(
+                        ks_from_sorted(
+                            np.exp(Y[r]),
+                            lambda v, p=p: broken_cdf(v, *p, fit.xmin, fit.xmax, fit.discrete),
+                            discrete=fit.discrete,
+                        )
                     )
-                )
-                d = ks_single(xb, fit_power_law(xb, fit.xmin, fit.xmax, discrete=fit.discrete))
-        except FitError as exc:
-            logger.debug("GOF bootstrap resample skipped: %s", exc)
-            continue
-        valid += 1
-        exceed += int(d >= d_obs)
-    return d_obs, (float("nan") if valid == 0 else exceed / valid)
+            else:
+                xb = sample_power_law(
+                    m * fit.n, fit.alpha, fit.xmin, fit.xmax, discrete=fit.discrete, seed=rng
+                ).reshape(m, fit.n)
+                xb.sort(axis=1)
+                al = alpha_from_mean_log(np.log(xb).mean(axis=1), fit.xmin, fit.xmax, fit.discrete)
+                for r in range(m):
+                    a = float(al[r])
+                    d_b.append(
+                        ks_from_sorted(
+                            xb[r],
+                            lambda v, a=a: power_law_cdf(v, a, fit.xmin, fit.xmax, fit.discrete),
+                            discrete=fit.discrete,
+                        )
+                    )
+            bar.update(m)
+    d_b = np.asarray(d_b)
+    d_b = d_b[np.isfinite(d_b)]
+    return d_obs, (float("nan") if d_b.size == 0 else float(np.mean(d_b >= d_obs)))
 
 
 def compare_single_broken(

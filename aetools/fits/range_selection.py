@@ -267,3 +267,94 @@ def _alpha_many(mean_log, cmin, cmax, discrete):
             except FitError:
                 pass
         return out
+
+
+def select_two_stage_range(
+    x: np.ndarray,
+    *,
+    discrete: bool = False,
+    resolution: int = 5,
+    min_events: int = 100,
+    min_decades: float = 1.5,
+    fit_resolution: int = 10,
+    max_points: int = 2000,
+    method: str = "widest",
+    p_threshold: float = 0.1,
+) -> RangeSelection:
+    """Choose the lower end of the range of a broken power law by minimal KS distance.
+
+    The upper end is the largest event (the bounded broken law needs no cut-off above: its
+    second stage describes the tail). Candidates for ``xmin`` are a log grid of ``resolution``
+    points per decade from the smallest event up to the point that leaves ``min_events`` events
+    and ``min_decades`` decades; at each the broken law is fitted (profile grid of
+    ``fit_resolution`` points per decade) and its KS distance computed; the smallest wins
+    (``method="ks"``: Clauset-Shalizi-Newman's rule applied to the two-stage model), or the
+    smallest candidate whose asymptotic KS p-value is at least ``p_threshold`` (``"widest"``,
+    the default: the widest acceptable range; minimal KS alone tends to pick a high xmin that
+    leaves the first stage with few events and a poorly determined alpha1). This is the common
+    range on which the single and two-stage models are then compared. ``alpha`` in the result
+    is the broken fit's alpha1.
+    """
+    if method not in ("ks", "widest"):
+        raise ParameterError(f"method must be 'ks' or 'widest', got {method!r}")
+    from aetools.fits.broken import broken_cdf, fit_broken_power_law
+
+    if resolution < 1 or min_events < 50 or min_decades <= 0:
+        raise ParameterError("need resolution >= 1, min_events >= 50, min_decades > 0")
+    xr = np.asarray(x, dtype=float).ravel()
+    xs = np.sort(xr[np.isfinite(xr) & (xr > 0)])
+    if xs.size < min_events:
+        raise FitError(f"{xs.size} events: the two-stage range needs at least {min_events}")
+    lo, hi = float(xs[0]), float(xs[-1])
+    if not np.log10(hi / lo) >= min_decades:
+        raise FitError(f"data span {np.log10(hi / lo):.2f} decades < {min_decades}")
+    grid = log_grid(lo, hi, resolution, discrete)
+    top = min(float(xs[xs.size - min_events]), hi / 10**min_decades)
+    cands = grid[grid <= top]
+    if cands.size == 0:
+        cands = np.array([lo])
+    best = (np.inf, None, None)
+    chosen = None
+    for c in cands:  # increasing xmin: the first acceptable one is the widest range
+        seg = xs[xs >= c]
+        try:
+            f = fit_broken_power_law(
+                seg, float(c), hi, discrete=discrete, resolution=fit_resolution
+            )
+        except FitError:
+            continue
+        d = ks_from_sorted(
+            seg,
+            lambda v, f=f: broken_cdf(v, f.alpha1, f.alpha2, f.xbreak, f.xmin, f.xmax, discrete),
+            discrete=discrete,
+            max_points=max_points,
+        )
+        if d < best[0]:
+            best = (d, float(c), f)
+        if method == "widest":
+            sn = math.sqrt(seg.size)
+            if stats.kstwobign.sf(d * (sn + 0.12 + 0.11 / sn)) >= p_threshold:
+                chosen = (d, float(c), f)
+                break
+    rule = (
+        f"smallest xmin with KS p-value >= {p_threshold:g} (widest acceptable range)"
+        if chosen is not None
+        else "minimal KS distance"
+    )
+    if method == "widest" and chosen is None:
+        logger.info("no two-stage range passes KS p >= %g: using minimal KS", p_threshold)
+    d, c, f = chosen if chosen is not None else best
+    if f is None:
+        raise FitError("no candidate lower end allows a two-stage fit")
+    return RangeSelection(
+        xmin=c,
+        xmax=hi,
+        alpha=f.alpha1,
+        ks=float(d),
+        n=f.n,
+        n_candidates=int(cands.size),
+        criterion=(
+            f"broken power law: {rule} over log-spaced xmin candidates "
+            f"({resolution}/decade), xmax = largest event"
+        ),
+    )

@@ -1,0 +1,93 @@
+"""Bootstrap confidence intervals of power-law exponents (seeded, percentile).
+
+Resampling scheme: the **Poisson bootstrap** (Hanley & MacGibbon 2006): each event receives an
+independent Poisson(1) weight in each replicate, which is the multinomial resampling of the
+ordinary bootstrap up to a random total (the two agree as n grows). Its advantage here is that
+every replicate keeps the same sorted data with different weights, so the sufficient statistics
+of all replicates are weighted prefix sums, a bounded single-law refit is one vectorised solve,
+a broken-law refit is one vectorised profile (:func:`aetools.fits.broken.broken_fit_weighted`),
+and sizes and durations of the same event share the weight (a joint bootstrap over events, which
+propagates the correlation between size and duration exponents into the scaling relations).
+
+The ranges and the model choice are held fixed (a bootstrap conditional on the selected range).
+Intervals are percentile intervals of the replicates.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+
+from aetools.errors import ParameterError
+from aetools.fits.powerlaw_mle import PowerLawFit, alpha_from_mean_log
+
+
+def poisson_weights(n: int, n_boot: int, seed: int = 0, chunk: int = 25) -> Iterator[np.ndarray]:
+    """Yield (m, n) float arrays of Poisson(1) weights, ``n_boot`` rows in total, ``m <= chunk``.
+
+    One generator ``np.random.default_rng(seed)`` produces all rows in order; the same ``seed``
+    and ``chunk`` give the same weights.
+    """
+    if n_boot < 0 or n < 0:
+        raise ParameterError("n and n_boot must be >= 0")
+    rng = np.random.default_rng(seed)
+    for start in range(0, n_boot, chunk):
+        m = min(chunk, n_boot - start)
+        yield rng.poisson(1.0, size=(m, n)).astype(float)
+
+
+def percentile_ci(samples: np.ndarray, level: float = 0.95) -> tuple[float, float]:
+    """Percentile interval of the finite replicates (NaN if fewer than 2)."""
+    s = np.asarray(samples, dtype=float)
+    s = s[np.isfinite(s)]
+    if s.size < 2:
+        return float("nan"), float("nan")
+    lo, hi = np.quantile(s, [0.5 - level / 2, 0.5 + level / 2])
+    return float(lo), float(hi)
+
+
+def weighted_single_alpha(logx: np.ndarray, W: np.ndarray, fit: PowerLawFit) -> np.ndarray:
+    """Exponent of each weighted replicate (rows of ``W``) for the model of ``fit``.
+
+    ``logx`` holds ``log x`` of the data in ``fit``'s range (same order as the columns of
+    ``W``). Bounded fits invert the likelihood equation for all rows at once; the unbounded
+    continuous fit uses the closed form.
+    """
+    sw = W.sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean_log = (W @ logx) / sw
+    out = np.full(W.shape[0], np.nan)
+    good = sw > 1
+    if np.isfinite(fit.xmax):
+        f_ok = good & (mean_log > np.log(fit.xmin)) & (mean_log < np.log(fit.xmax))
+        if np.any(f_ok):
+            out[f_ok] = alpha_from_mean_log(mean_log[f_ok], fit.xmin, fit.xmax, fit.discrete)
+        return out
+    if not fit.discrete:
+        s = mean_log - np.log(fit.xmin)
+        ok = good & (s > 0)
+        out[ok] = 1.0 + 1.0 / s[ok]
+        return out
+    from aetools.fits.powerlaw_mle import _fit_zeta
+
+    for i in np.flatnonzero(good):
+        out[i] = _fit_zeta(float(mean_log[i] * sw[i]), float(sw[i]), fit.xmin)[0]
+    return out
+
+
+def bootstrap_single(
+    x: np.ndarray, fit: PowerLawFit, *, n_boot: int = 200, seed: int = 0, level: float = 0.95
+) -> tuple[tuple[float, float], np.ndarray]:
+    """Poisson-bootstrap percentile interval of a single power-law exponent.
+
+    Returns ``((low, high), replicates)`` and stores the interval in ``fit.ci_low/ci_high``.
+    """
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x) & (x >= fit.xmin) & (x <= fit.xmax)]
+    lx = np.log(x)
+    reps = [weighted_single_alpha(lx, W, fit) for W in poisson_weights(x.size, n_boot, seed)]
+    reps = np.concatenate(reps) if reps else np.empty(0)
+    ci = percentile_ci(reps, level)
+    fit.ci_low, fit.ci_high = ci
+    return ci, reps

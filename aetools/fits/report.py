@@ -1,0 +1,560 @@
+"""Pipeline-facing aggregate: every exponent of an event catalogue in one call.
+
+:func:`fit_event_exponents` runs, for the sizes (continuous) and the durations (whole samples,
+discrete), the chain documented in ``docs/fits.md``:
+
+1. the common range ``[xmin, largest event]``, xmin the smallest candidate at which the broken
+   law passes a KS test (p >= 0.1; :func:`~aetools.fits.range_selection.select_two_stage_range`);
+2. on that range the single bounded power law and the broken power law, compared by the
+   bootstrap-calibrated LRT (:func:`~aetools.fits.compare.compare_single_broken`), with AIC/BIC
+   and a GOF p-value of the chosen model; for durations also the Appendix's smooth law;
+3. the single-stage range chosen on its own (the widest ``[xmin, xmax]`` candidate passing a KS
+   test), for reference;
+4. least-squares slopes of log D over the same ranges;
+5. a joint Poisson bootstrap over events (``n_boot`` replicates, the same weights for sizes,
+   durations and x): percentile intervals of every exponent and the replicates that propagate
+   the uncertainties into the scaling relations (:mod:`aetools.scaling`).
+
+Durations are fitted in samples; crossovers and ranges are reported in time units
+(``samples * unit``), exponents are unit-free.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from aetools.errors import FitError, ParameterError
+from aetools.fits.bootstrap import percentile_ci, poisson_weights, weighted_single_alpha
+from aetools.fits.broken import (
+    BrokenPowerLawFit,
+    SmoothDurationFit,
+    broken_fit_weighted,
+    broken_pdf,
+    fit_smooth_duration,
+    plausible_grid,
+)
+from aetools.fits.compare import ModelComparison, compare_single_broken
+from aetools.fits.lsq import LsqSlope, lsq_exponent
+from aetools.fits.powerlaw_mle import PowerLawFit, fit_power_law, plain
+from aetools.fits.range_selection import RangeSelection, select_range, select_two_stage_range
+from aetools.scaling import RelationVerdict, XFit, evaluate_relations, fit_x
+
+logger = logging.getLogger(__name__)
+
+MIN_EVENTS_TWO_STAGE = 100
+
+
+@dataclass
+class QuantityExponents:
+    """All fits of one quantity (sizes or durations).
+
+    Attributes
+    ----------
+    quantity, symbol
+        ``"size"``/``"alpha"`` or ``"duration"``/``"beta"``.
+    discrete, unit
+        Durations are integers (samples) with ``unit = dt``; sizes continuous, ``unit = 1``.
+    n_events
+        Positive values available.
+    chosen
+        ``"single"`` or ``"two-stage"``.
+    xmin, xmax
+        The common fitted range, in reported units.
+    single
+        Single bounded power law on the common range (fitted in samples for durations).
+    broken, comparison
+        Broken power law and the model comparison (None if not attempted; see ``notes``).
+    smooth
+        Durations only: the Appendix's ``T**-beta / (1 + (T/T*)**2)`` fit on the common range.
+    selected
+        The single-stage range chosen on its own by minimal KS distance, and ``selected_fit``.
+    lsq_single, lsq_stage1, lsq_stage2
+        Least-squares slopes of log D over the common range and over the two stages.
+    ci
+        Bootstrap percentile intervals: ``single``, ``stage1``, ``stage2``, ``crossover``.
+    notes
+        Why something was not computed.
+    """
+
+    quantity: str
+    symbol: str
+    discrete: bool
+    unit: float
+    n_events: int
+    chosen: str
+    xmin: float
+    xmax: float
+    single: PowerLawFit
+    broken: BrokenPowerLawFit | None = None
+    comparison: ModelComparison | None = None
+    smooth: SmoothDurationFit | None = None
+    selected: RangeSelection | None = None
+    selected_fit: PowerLawFit | None = None
+    lsq_single: LsqSlope | None = None
+    lsq_stage1: LsqSlope | None = None
+    lsq_stage2: LsqSlope | None = None
+    ci: dict[str, tuple[float, float]] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def two_stage(self) -> bool:
+        return self.chosen == "two-stage" and self.broken is not None
+
+    @property
+    def exponent1(self) -> float:
+        """alpha1 (beta1) if two-stage, else the single exponent."""
+        return self.broken.alpha1 if self.two_stage else self.single.alpha
+
+    @property
+    def exponent2(self) -> float | None:
+        return self.broken.alpha2 if self.two_stage else None
+
+    @property
+    def crossovers(self) -> list[float]:
+        """Crossover(s) in reported units (empty for single-stage)."""
+        return [self.broken.xbreak * self.unit] if self.two_stage else []
+
+    @property
+    def fitted_range(self) -> tuple[float, float]:
+        return (self.xmin, self.xmax)
+
+    def model_density(self, x: np.ndarray) -> np.ndarray:
+        """The chosen model as an unnormalised density comparable with
+        ``BinnedDistribution.density`` (counts per unit of x): ``n_in_range * pdf(x)``, zero
+        outside the fitted range. ``x`` in reported units (time for durations)."""
+        xr = np.asarray(x, dtype=float) / self.unit
+        if self.two_stage:
+            b = self.broken
+            if self.discrete:
+                k = np.round(xr)
+                p = broken_pdf(k, b.alpha1, b.alpha2, b.xbreak, b.xmin, b.xmax, True)
+            else:
+                p = broken_pdf(xr, b.alpha1, b.alpha2, b.xbreak, b.xmin, b.xmax, False)
+            return b.n * p / self.unit
+        s = self.single
+        lo, hi = s.xmin, s.xmax
+        inside = (xr >= lo) & (xr <= hi)
+        if self.discrete:
+            from aetools.fits._family import piece_log_norm
+
+            k = np.round(np.clip(xr, lo, hi))
+            p = np.exp(-s.alpha * np.log(k) - piece_log_norm(s.alpha, lo, hi, True))
+        else:
+            from aetools.fits._family import piece_log_norm
+
+            xc = np.clip(xr, lo, hi)
+            p = np.exp(-s.alpha * np.log(xc) - piece_log_norm(s.alpha, lo, hi, False))
+        return np.where(inside, s.n * p / self.unit, 0.0)
+
+    def label(self) -> str:
+        a = self.symbol
+        if self.two_stage:
+            return (
+                f"{a}1={self.broken.alpha1:.2f}, {a}2={self.broken.alpha2:.2f}, "
+                f"x*={self.crossovers[0]:.3g}"
+            )
+        return f"{a}={self.single.alpha:.2f} (single)"
+
+    def plot_dict(self, n_points: int = 200) -> dict:
+        xs = np.geomspace(self.xmin, self.xmax, n_points)
+        if self.discrete:
+            xs = np.unique(np.round(xs / self.unit)) * self.unit
+        return {
+            "curve": {"x": xs, "density": self.model_density(xs)},
+            "label": self.label(),
+            "crossovers": self.crossovers,
+            "range": [self.xmin, self.xmax],
+        }
+
+    def to_dict(self) -> dict:
+        d = {
+            "quantity": self.quantity,
+            "symbol": self.symbol,
+            "discrete": self.discrete,
+            "unit": self.unit,
+            "n_events": self.n_events,
+            "chosen": self.chosen,
+            "range": [self.xmin, self.xmax],
+            "crossovers": self.crossovers,
+            "exponent1": self.exponent1,
+            "exponent2": self.exponent2,
+            "single": self.single.to_dict(),
+            "two_stage": None if self.broken is None else self.broken.to_dict(),
+            "comparison": None if self.comparison is None else self.comparison.to_dict(),
+            "smooth": None if self.smooth is None else self.smooth.to_dict(),
+            "selected_single_range": None if self.selected is None else self.selected.to_dict(),
+            "selected_single_fit": (
+                None if self.selected_fit is None else self.selected_fit.to_dict()
+            ),
+            "lsq": {
+                k: (None if v is None else v.to_dict())
+                for k, v in (
+                    ("single", self.lsq_single),
+                    ("stage1", self.lsq_stage1),
+                    ("stage2", self.lsq_stage2),
+                )
+            },
+            "ci": {k: list(v) for k, v in self.ci.items()},
+            "notes": list(self.notes),
+        }
+        if self.discrete and self.unit != 1.0:
+            d["units_note"] = (
+                "fits are in samples; 'range' and 'crossovers' are in time units "
+                f"(samples * {self.unit:g})"
+            )
+        return plain(d)
+
+    def summary_lines(self) -> list[str]:
+        a, u = self.symbol, self.unit
+        unit_s = "" if not self.discrete else (" s" if u != 1.0 else " samples")
+        L = [
+            f"  {self.quantity}: {self.n_events} events, fitted range [{self.xmin:.4g}, "
+            f"{self.xmax:.4g}]{unit_s} ({self.single.n} in range), chosen: {self.chosen}"
+        ]
+        s = self.single
+        ci = self.ci.get("single")
+        L.append(
+            f"    single   {a} = {s.alpha:.3f} +- {s.stderr:.3f} (MLE, Fisher SE)"
+            + (f", 95% CI [{ci[0]:.3f}, {ci[1]:.3f}]" if ci and np.isfinite(ci[0]) else "")
+            + (
+                f"; LSQ slope {self.lsq_single.exponent:.3f}"
+                if self.lsq_single and np.isfinite(self.lsq_single.exponent)
+                else ""
+            )
+        )
+        if self.broken is not None:
+            b = self.broken
+            c1, c2, cx = (self.ci.get(k) for k in ("stage1", "stage2", "crossover"))
+            L.append(
+                f"    two-stage {a}1 = {b.alpha1:.3f} +- {b.stderr1:.3f}, {a}2 = "
+                f"{b.alpha2:.3f} +- {b.stderr2:.3f}, crossover {b.xbreak * u:.4g}"
+                f"{unit_s} (profile 95% CI [{b.xbreak_ci[0] * u:.4g}, "
+                f"{b.xbreak_ci[1] * u:.4g}])"
+            )
+            if c1 and np.isfinite(c1[0]):
+                L.append(
+                    f"      bootstrap 95% CI: {a}1 [{c1[0]:.3f}, {c1[1]:.3f}], {a}2 "
+                    f"[{c2[0]:.3f}, {c2[1]:.3f}], crossover [{cx[0] * u:.4g}, "
+                    f"{cx[1] * u:.4g}]"
+                )
+            if self.lsq_stage1 is not None:
+                L.append(
+                    f"      LSQ slopes of log D: {a}1 {self.lsq_stage1.exponent:.3f}, "
+                    f"{a}2 {self.lsq_stage2.exponent:.3f}"
+                )
+        if self.comparison is not None:
+            c = self.comparison
+            L.append(
+                f"    single vs two-stage: LR = {c.lr_statistic:.2f}, bootstrap p = "
+                f"{c.p_value:.3g} ({c.n_boot} resamples), dAIC(two-single) = "
+                f"{c.aic_broken - c.aic_single:.1f}, dBIC = "
+                f"{c.bic_broken - c.bic_single:.1f}; GOF of {c.preferred}: KS = "
+                f"{c.gof_ks:.4f}, p = {c.gof_p:.3g}"
+            )
+        if self.smooth is not None:
+            m = self.smooth
+            L.append(
+                f"    smooth (Appendix): beta = {m.beta:.3f} +- {m.beta_stderr:.3f} "
+                f"(beta2 = beta + 2 = {m.beta2:.3f}), T* = {m.tstar * u:.4g}{unit_s}"
+            )
+        for n in self.notes:
+            L.append(f"    note: {n}")
+        return L
+
+
+@dataclass
+class ExponentReport:
+    """Exponents of an event catalogue: sizes, durations, x and the scaling relations."""
+
+    size: QuantityExponents | None
+    duration: QuantityExponents | None
+    x: XFit | None
+    scaling: list[RelationVerdict]
+    n_boot: int
+    seed: int
+    notes: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        plot = {
+            "size": None if self.size is None else self.size.plot_dict(),
+            "duration": None if self.duration is None else self.duration.plot_dict(),
+            "x": None
+            if self.x is None
+            else {"C": self.x.C, "x": self.x.x, "label": f"x = {self.x.x:.2f}"},
+        }
+        return plain(
+            {
+                "size": None if self.size is None else self.size.to_dict(),
+                "duration": None if self.duration is None else self.duration.to_dict(),
+                "x": None if self.x is None else self.x.to_dict(),
+                "scaling_relations": [v.to_dict() for v in self.scaling],
+                "n_boot": self.n_boot,
+                "seed": self.seed,
+                "notes": list(self.notes),
+                "plot": plot,
+            }
+        )
+
+    def summary_lines(self) -> list[str]:
+        L = ["  Exponents (MLE; D ~ x^-exponent, density = counts / bin width)"]
+        for q in (self.size, self.duration):
+            if q is not None:
+                L += q.summary_lines()
+        if self.x is not None:
+            x = self.x
+            L.append(
+                f"  x (dR ~ <T>_c^x) = {x.x:.3f} +- {x.stderr:.3f} (bootstrap), "
+                f"{x.n_bins} size bins, {x.n_events} events"
+            )
+        L.append("  Scaling relations (satisfied = within 2 sigma):")
+        for v in self.scaling:
+            if v.verdict == "not testable":
+                L.append(f"    {v.equation}: not testable ({v.reason})")
+            else:
+                L.append(
+                    f"    {v.equation}: {v.lhs:.3f} vs {v.rhs:.3f}, difference "
+                    f"{v.difference:+.3f} +- {v.stderr:.3f} ({v.n_sigma:.1f} sigma): "
+                    f"{v.verdict}"
+                )
+        for n in self.notes:
+            L.append(f"  note: {n}")
+        return L
+
+
+def _fit_quantity(
+    x: np.ndarray,
+    *,
+    quantity: str,
+    discrete: bool,
+    unit: float,
+    seed: int,
+    n_lrt: int,
+    progress: bool,
+) -> QuantityExponents:
+    symbol = "alpha" if quantity == "size" else "beta"
+    x = x[np.isfinite(x) & (x > 0)]
+    n = x.size
+    notes: list[str] = []
+    lo, hi = float(x.min()), float(x.max())
+    try:
+        rs = select_two_stage_range(x, discrete=discrete, min_events=MIN_EVENTS_TWO_STAGE)
+        xmin, xmax = rs.xmin, rs.xmax
+    except FitError as exc:
+        xmin, xmax = lo, hi
+        notes.append(f"two-stage range not selected ({exc}); full data range used")
+    if not xmax > xmin:
+        raise FitError(f"all {quantity}s equal: no power law to fit")
+    comp = broken = None
+    try:
+        comp, single, broken = compare_single_broken(
+            x, xmin, xmax, discrete=discrete, n_boot=n_lrt, seed=seed, progress=progress
+        )
+        chosen = comp.preferred
+    except FitError as exc:
+        single = fit_power_law(x, xmin, xmax, discrete=discrete)
+        chosen = "single"
+        notes.append(f"two-stage fit not possible: {exc}")
+    q = QuantityExponents(
+        quantity=quantity,
+        symbol=symbol,
+        discrete=discrete,
+        unit=unit if discrete else 1.0,
+        n_events=n,
+        chosen=chosen,
+        xmin=xmin * (unit if discrete else 1.0),
+        xmax=xmax * (unit if discrete else 1.0),
+        single=single,
+        broken=broken,
+        comparison=comp,
+        notes=notes,
+    )
+    try:
+        q.selected = select_range(x, discrete=discrete, bounded=True, method="widest")
+        q.selected_fit = fit_power_law(x, q.selected.xmin, q.selected.xmax, discrete=discrete)
+    except FitError as exc:
+        notes.append(f"single-stage range selection failed: {exc}")
+    q.lsq_single = lsq_exponent(x, xmin, xmax, discrete=discrete)
+    if broken is not None:
+        q.lsq_stage1 = lsq_exponent(x, xmin, broken.xbreak, discrete=discrete)
+        q.lsq_stage2 = lsq_exponent(x, broken.xbreak, xmax, discrete=discrete)
+    if quantity == "duration" and broken is not None:
+        try:
+            q.smooth = fit_smooth_duration(
+                x, xmin, xmax, discrete=discrete, start=(broken.alpha1, broken.xbreak)
+            )
+        except FitError as exc:
+            notes.append(f"smooth duration fit failed: {exc}")
+    return q
+
+
+def fit_event_exponents(
+    sizes: np.ndarray,
+    durations: np.ndarray,
+    *,
+    unit: float = 1.0,
+    seed: int = 0,
+    n_boot: int = 200,
+    progress: bool = False,
+) -> ExponentReport:
+    """Fit every exponent of an event catalogue and test the scaling relations.
+
+    Parameters
+    ----------
+    sizes
+        Event sizes dR (positive; others are ignored).
+    durations
+        Event durations in whole samples (int, >= 1).
+    unit
+        Sampling interval dt: durations in time units are ``durations * unit`` (only ranges,
+        crossovers and the constant C of x's line depend on it).
+    seed
+        Seed of every bootstrap (LRT, GOF, confidence intervals, scaling relations).
+    n_boot
+        Poisson-bootstrap replicates for the confidence intervals, x and the scaling relations;
+        the LRT and GOF bootstraps use ``max(19, n_boot // 2)`` parametric samples each.
+    progress
+        Show tqdm progress bars.
+
+    Returns
+    -------
+    ExponentReport
+    """
+    sizes = np.asarray(sizes, dtype=float).ravel()
+    durations = np.asarray(durations, dtype=float).ravel()
+    if sizes.shape != durations.shape:
+        raise ParameterError(
+            f"sizes ({sizes.size}) and durations ({durations.size}) differ in length"
+        )
+    if not (np.isfinite(unit) and unit > 0):
+        raise ParameterError(f"unit must be finite and > 0, got {unit!r}")
+    if n_boot < 0:
+        raise ParameterError(f"n_boot must be >= 0, got {n_boot}")
+    fin = np.isfinite(durations)
+    if np.any(durations[fin] != np.round(durations[fin])):
+        raise ParameterError("durations must be whole numbers of samples")
+    n_lrt = max(19, n_boot // 2)
+    notes: list[str] = []
+    good = np.isfinite(sizes) & (sizes > 0) & fin & (durations >= 1)
+    if np.count_nonzero(good) < 10:
+        raise FitError(f"{np.count_nonzero(good)} usable events: at least 10 needed")
+    s_all, t_all = sizes[good], durations[good]
+    quants: dict[str, QuantityExponents | None] = {}
+    for name, data, disc in (("size", s_all, False), ("duration", t_all, True)):
+        try:
+            quants[name] = _fit_quantity(
+                data,
+                quantity=name,
+                discrete=disc,
+                unit=unit,
+                seed=seed,
+                n_lrt=n_lrt,
+                progress=progress,
+            )
+        except FitError as exc:
+            quants[name] = None
+            notes.append(f"{name} exponents not fitted: {exc}")
+    qs, qd = quants["size"], quants["duration"]
+
+    # joint Poisson bootstrap over events
+    reps: dict[str, list] = {
+        k: [] for k in ("alpha", "alpha1", "alpha2", "xb_s", "beta", "beta1", "beta2", "xb_d", "x")
+    }
+    prepared = {}
+    for key, q, data in (("s", qs, s_all), ("d", qd, t_all)):
+        if q is None:
+            continue
+        lo, hi = q.single.xmin, q.single.xmax
+        sel = np.flatnonzero((data >= lo) & (data <= hi))
+        order = sel[np.argsort(data[sel], kind="stable")]
+        prepared[key] = (q, order, np.log(data[order]))
+    duration_range = None
+    if qd is not None:
+        duration_range = (qd.single.xmin, qd.single.xmax)
+    xfit = None
+
+    def chunks():
+        # exponent replicates are computed as a side effect while fit_x consumes the weights
+        for W in poisson_weights(s_all.size, n_boot, seed + 7):
+            for key, (q, order, ly) in prepared.items():
+                Wq = W[:, order]
+                ka, k1, k2, kx = (
+                    ("alpha", "alpha1", "alpha2", "xb_s")
+                    if key == "s"
+                    else ("beta", "beta1", "beta2", "xb_d")
+                )
+                reps[ka].append(weighted_single_alpha(ly, Wq, q.single))
+                if q.broken is not None:
+                    a1, a2, xb, _ = broken_fit_weighted(
+                        ly,
+                        Wq,
+                        plausible_grid(q.broken),
+                        q.broken.xmin,
+                        q.broken.xmax,
+                        q.discrete,
+                        a0=q.single.alpha,
+                    )
+                    reps[k1].append(a1)
+                    reps[k2].append(a2)
+                    reps[kx].append(xb)
+            yield W
+
+    gen = chunks()
+    xreps = np.empty(0)
+    try:
+        xfit, xreps = fit_x(
+            s_all, t_all, unit=unit, duration_range=duration_range, weights_iter=gen
+        )
+    except FitError as exc:
+        notes.append(f"x not fitted: {exc}")
+    for _ in gen:  # finish the exponent replicates if fit_x stopped early
+        pass
+    R = {k: (np.concatenate(v) if v else np.empty(0)) for k, v in reps.items()}
+    R["x"] = xreps
+    for key, q in (("s", qs), ("d", qd)):
+        if q is None:
+            continue
+        a, a1, a2, xb = (
+            ("alpha", "alpha1", "alpha2", "xb_s")
+            if key == "s"
+            else ("beta", "beta1", "beta2", "xb_d")
+        )
+        q.ci["single"] = percentile_ci(R[a])
+        q.single.ci_low, q.single.ci_high = q.ci["single"]
+        if q.broken is not None:
+            q.ci["stage1"] = percentile_ci(R[a1])
+            q.ci["stage2"] = percentile_ci(R[a2])
+            q.ci["crossover"] = percentile_ci(R[xb])
+
+    # scaling relations: point estimates and joint replicates of the chosen models
+    est: dict[str, float | None] = {"x": None if xfit is None else xfit.x}
+    rep: dict[str, np.ndarray] = {"x": R["x"]}
+    missing: dict[str, str] = {}
+    if xfit is None:
+        missing["x"] = "x could not be fitted"
+    for sym, q, r1, r2, rs in (
+        ("alpha", qs, "alpha1", "alpha2", "alpha"),
+        ("beta", qd, "beta1", "beta2", "beta"),
+    ):
+        name = "size" if sym == "alpha" else "duration"
+        if q is None:
+            est[sym + "1"] = est[sym + "2"] = None
+            missing[sym + "1"] = missing[sym + "2"] = f"{name} distribution not fitted"
+            continue
+        if q.two_stage:
+            est[sym + "1"], est[sym + "2"] = q.broken.alpha1, q.broken.alpha2
+            rep[sym + "1"], rep[sym + "2"] = R[r1], R[r2]
+        else:
+            est[sym + "1"], est[sym + "2"] = q.single.alpha, None
+            rep[sym + "1"] = R[rs]
+            why = (
+                "the LRT prefers a single stage" if q.comparison is not None else "no two-stage fit"
+            )
+            p = f", p = {q.comparison.p_value:.3g}" if q.comparison is not None else ""
+            missing[sym + "2"] = f"{name} distribution has no second stage ({why}{p})"
+    verdicts = evaluate_relations(est, rep, missing, min_replicates=min(20, max(2, n_boot)))
+    return ExponentReport(
+        size=qs, duration=qd, x=xfit, scaling=verdicts, n_boot=n_boot, seed=seed, notes=notes
+    )
