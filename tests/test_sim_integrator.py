@@ -85,3 +85,43 @@ def test_stiff_van_der_pol_matches_radau():
         jac=lambda t, y: [[0, 1], [mu * (-2 * y[0] * y[1] - 1), mu * (1 - y[0] ** 2)]],
     )
     np.testing.assert_allclose(sol.site[:, 0], ref.y[0], atol=1e-4)
+
+
+@pytest.mark.parametrize("d", [1e4, 10.0, 0.1])
+def test_condensed_solve_matches_full_banded_solve(d):
+    from simulator.integrators.condensed import cond_factor, cond_solve, workspace
+    from simulator.run import build_problem
+    from simulator.scene import load_scene
+
+    scene = load_scene("ve_case1i")
+    scene.parameters.N = 7
+    prob, nv = build_problem(scene)
+    rng = np.random.default_rng(5)
+    y = prob.y0.copy()
+    y[1::4] = rng.uniform(0.01, 5.0, 7)
+    y[2::4] = rng.uniform(-0.1, 0.1, 7)
+    y[3::4] = rng.uniform(-0.05, 0.05, 7)
+    n, kl = y.size, prob.kl
+    f0 = np.empty(n)
+    terms.rhs(prob.kind, prob.p, prob.ip, y, f0)
+    jac = np.zeros((n, 2 * kl + 1))
+    terms.jacobian(prob.kind, prob.p, prob.ip, y, f0, kl, kl, jac, f0, f0, 1e-3)
+    # two copies side by side (the LLE pair), the second one different
+    jac2 = np.concatenate([jac, 0.5 * jac])
+    for i in range(n, 2 * n):  # keep the band structure of copy 2 inside its block
+        for o in range(2 * kl + 1):
+            j = i - kl + o
+            if j < n or j >= 2 * n:
+                jac2[i, o] = 0.0
+    full = np.zeros((2 * n, 2 * n))
+    for i in range(2 * n):
+        for j in range(max(0, i - kl), min(2 * n, i + kl + 1)):
+            full[i, j] = -jac2[i, j - i + kl]
+        full[i, i] += d
+    b = rng.normal(size=2 * n)
+    ref = np.linalg.solve(full, b)
+    cm, cp, coef, rcoef, z, cxa = workspace(7, 2)
+    assert cond_factor(jac2, kl, d, 7, 2, cm, cp, coef, rcoef) == 0
+    x = b.copy()
+    cond_solve(7, 2, cm, cp, coef, rcoef, x, z, cxa)
+    np.testing.assert_allclose(x, ref, rtol=1e-10, atol=1e-12 * np.abs(ref).max())

@@ -10,7 +10,8 @@ coefficients are in the transformed form of Hairer & Wanner, *Solving ODEs II*, 
 the new solution is ``y + sum_j a_8j u_j + u_8`` and the local error estimate is ``u_8``
 (stiffly accurate, embedded order 4). One Jacobian (analytic for the peel model, coloured
 finite differences otherwise; banded), one
-banded LU and eight banded solves per attempted step; no Newton iteration.
+banded LU and eight banded solves per attempted step; no Newton iteration. For the peel model
+with the roller the linear systems are first condensed to (v, omega) (:mod:`condensed`).
 
 Output lands exactly on the sampling grid ``t_k = t0 + k dt`` by cubic Hermite interpolation
 between accepted steps (from y, f at both ends; f at the end is reused as the next step's
@@ -30,6 +31,7 @@ from numba import njit
 
 from ..terms import jacobian, observe, rhs
 from .banded import band_lu, band_solve
+from .condensed import cond_factor, cond_solve
 
 _A_LOWER = (
     (3.0,),
@@ -184,7 +186,7 @@ def advance(
     nstate = ip[2] if ip[1] != 0 else n
     W = 2 * kl + ku + 1
     jac = np.zeros((n, kl + ku + 1))
-    lu = np.zeros((n, W))
+    lu = np.zeros((n if kind != 1 else 1, W))
     piv = np.zeros(n, dtype=np.int64)
     u = np.zeros((N_STAGES, n))
     ytmp = np.empty(n)
@@ -196,6 +198,17 @@ def advance(
     A = A_TAB
     C = C_TAB
     B = B_SOL
+    # the peel model with the roller: condensed (v, omega) solves, see condensed.py
+    condense = kind == 1
+    nsite = ip[0]
+    ncopy = 2 if ip[1] != 0 else 1
+    mc = 2 * nsite * ncopy if condense else 1
+    cmat = np.zeros((mc, 10))
+    cpiv = np.zeros(mc, dtype=np.int64)
+    coef = np.zeros((nsite * ncopy if condense else 1, 6))
+    rcoef = np.zeros((mc, 6))
+    zc = np.zeros(mc)
+    cxa = np.zeros((nsite * ncopy if condense else 1, 2))
     # samples at the current time
     while k_next < k_end:
         tk = grid_t0 + k_next * grid_dt
@@ -258,14 +271,17 @@ def advance(
             stats[S_NJEV] += 1
             need_jac = False
         inv = 1.0 / (h * GAMMA)
-        for i in range(n):
-            for o in range(W):
-                lu[i, o] = 0.0
-            for o in range(kl + ku + 1):
-                lu[i, o] = -jac[i, o]
-            lu[i, kl] += inv
         stats[S_NLU] += 1
-        sing = band_lu(lu, kl, ku, piv)
+        if condense:
+            sing = cond_factor(jac, kl, inv, nsite, ncopy, cmat, cpiv, coef, rcoef)
+        else:
+            for i in range(n):
+                for o in range(W):
+                    lu[i, o] = 0.0
+                for o in range(kl + ku + 1):
+                    lu[i, o] = -jac[i, o]
+                lu[i, kl] += inv
+            sing = band_lu(lu, kl, ku, piv)
         if sing != 0:
             h *= 0.5
             stats[S_REJECTED] += 1
@@ -288,7 +304,10 @@ def advance(
                     for j in range(s):
                         acc += (C[s, j] / h) * u[j, i]
                     b[i] = acc
-            band_solve(lu, kl, ku, piv, b)
+            if condense:
+                cond_solve(nsite, ncopy, cmat, cpiv, coef, rcoef, b, zc, cxa)
+            else:
+                band_solve(lu, kl, ku, piv, b)
             for i in range(n):
                 u[s, i] = b[i]
         err = 0.0
