@@ -144,3 +144,18 @@ def test_errors():
         fit_power_law([1.0, 2.0], 1.5, 10.0, discrete=True)
     with pytest.raises(FitError):
         fit_power_law([2.0, 2.0, 2.0], 2.0, np.inf)
+
+
+def test_bootstrap_intervals_cover_and_match_fisher():
+    from aetools.fits.bootstrap import bootstrap_single
+
+    x = sample_power_law(5000, 0.8, 1.0, 1e3, seed=8)
+    f = fit_power_law(x, 1.0, 1e3)
+    (lo, hi), reps = bootstrap_single(x, f, n_boot=300, seed=1)
+    assert lo < f.alpha < hi and (f.ci_low, f.ci_high) == (lo, hi)
+    assert np.std(reps) == pytest.approx(f.stderr, rel=0.2)  # bootstrap SE ~ Fisher SE
+    assert np.array_equal(reps, bootstrap_single(x, f, n_boot=300, seed=1)[1])  # seeded
+    xu = sample_power_law(5000, 2.2, 1.0, seed=8)
+    fu = fit_power_law(xu, 1.0, np.inf)
+    (lo, hi), reps = bootstrap_single(xu, fu, n_boot=200, seed=1)
+    assert lo < fu.alpha < hi and np.std(reps) == pytest.approx(fu.stderr, rel=0.25)

@@ -79,15 +79,38 @@ def weighted_single_alpha(logx: np.ndarray, W: np.ndarray, fit: PowerLawFit) -> 
 def bootstrap_single(
     x: np.ndarray, fit: PowerLawFit, *, n_boot: int = 200, seed: int = 0, level: float = 0.95
 ) -> tuple[tuple[float, float], np.ndarray]:
-    """Poisson-bootstrap percentile interval of a single power-law exponent.
+    """Percentile bootstrap interval of a single power-law exponent (ordinary resampling).
 
-    Returns ``((low, high), replicates)`` and stores the interval in ``fit.ci_low/ci_high``.
+    Each replicate draws n indices with replacement (``np.random.default_rng(seed)``) from the
+    data in ``fit``'s range; its exponent needs only the mean of ``log x`` over the replicate, so
+    all replicates of a chunk are solved in one vectorised call. Returns ``((low, high),
+    replicates)`` and stores the interval in ``fit.ci_low`` / ``fit.ci_high``.
     """
+    if n_boot < 0:
+        raise ParameterError(f"n_boot must be >= 0, got {n_boot}")
     x = np.asarray(x, dtype=float)
     x = x[np.isfinite(x) & (x >= fit.xmin) & (x <= fit.xmax)]
     lx = np.log(x)
-    reps = [weighted_single_alpha(lx, W, fit) for W in poisson_weights(x.size, n_boot, seed)]
-    reps = np.concatenate(reps) if reps else np.empty(0)
+    rng = np.random.default_rng(seed)
+    n = lx.size
+    chunk = max(1, min(n_boot, int(4e6 // max(n, 1))))
+    means = []
+    for start in range(0, n_boot, chunk):
+        m = min(chunk, n_boot - start)
+        means.append(lx[rng.integers(0, n, size=(m, n))].mean(axis=1))
+    mean_log = np.concatenate(means) if means else np.empty(0)
+    if np.isfinite(fit.xmax):
+        ok = (mean_log > np.log(fit.xmin)) & (mean_log < np.log(fit.xmax))
+        reps = np.full(mean_log.size, np.nan)
+        if np.any(ok):
+            reps[ok] = alpha_from_mean_log(mean_log[ok], fit.xmin, fit.xmax, fit.discrete)
+    elif fit.discrete:
+        from aetools.fits.powerlaw_mle import _fit_zeta
+
+        reps = np.array([_fit_zeta(float(m * n), n, fit.xmin)[0] for m in mean_log])
+    else:
+        with np.errstate(divide="ignore"):
+            reps = 1.0 + 1.0 / (mean_log - np.log(fit.xmin))
     ci = percentile_ci(reps, level)
     fit.ci_low, fit.ci_high = ci
     return ci, reps

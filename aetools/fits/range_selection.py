@@ -92,7 +92,7 @@ def ks_from_sorted(
     if not discrete:
         F = cdf(v)
         return float(max(np.max((idx + 1) / n - F), np.max(F - idx / n)))
-    v = np.unique(v)
+    v = v[np.concatenate([[True], v[1:] != v[:-1]])]  # unique values (v is sorted)
     e_at = np.searchsorted(xs, v, side="right") / n
     e_before = np.searchsorted(xs, v, side="left") / n
     F_at = cdf(v)

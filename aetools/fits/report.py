@@ -8,8 +8,8 @@ discrete), the chain documented in ``docs/fits.md``:
 2. on that range the single bounded power law and the broken power law, compared by the
    bootstrap-calibrated LRT (:func:`~aetools.fits.compare.compare_single_broken`), with AIC/BIC
    and a GOF p-value of the chosen model; for durations also the Appendix's smooth law;
-3. the single-stage range chosen on its own (the widest ``[xmin, xmax]`` candidate passing a KS
-   test), for reference;
+3. the single-stage range chosen on its own (the widest ``[xmin, xmax]`` candidate, 5 per decade,
+   passing a KS test), for reference;
 4. least-squares slopes of log D over the same ranges;
 5. a joint Poisson bootstrap over events (``n_boot`` replicates, the same weights for sizes,
    durations and x): percentile intervals of every exponent and the replicates that propagate
@@ -372,7 +372,7 @@ def _fit_quantity(
         notes=notes,
     )
     try:
-        q.selected = select_range(x, discrete=discrete, bounded=True, method="widest")
+        q.selected = select_range(x, discrete=discrete, bounded=True, method="widest", resolution=5)
         q.selected_fit = fit_power_law(x, q.selected.xmin, q.selected.xmax, discrete=discrete)
     except FitError as exc:
         notes.append(f"single-stage range selection failed: {exc}")
