@@ -207,8 +207,8 @@ def _reason(kind: str, f: dict[str, float]) -> str:
     if kind == "III":
         return (
             f"The signal is continuous (quiescent fraction {q}) with a periodic component "
-            f"(autocorrelation peak {p}, envelope {pe}, period {period}) that is not a strict "
-            "repetition."
+            f"(envelope autocorrelation {pe} at {_fmt(f, 'envelope_period', '.4g')}; raw "
+            f"peak {p}) that is not a strict repetition."
         )
     if kind == "IV" and f.get("quiescent_fraction", 0.0) < 0.2:
         return (
