@@ -89,6 +89,7 @@ def test_failure_reports_time_and_keeps_partial():
         simulate(scene)
     err = info.value
     assert err.t is not None and "t =" in str(err)
+    assert err.where is not None and "site" in err.where and "variable" in err.where
     assert err.partial is not None and not err.partial.complete
 
 
@@ -117,3 +118,55 @@ def test_effect_switches_change_the_dynamics():
         other = simulate(sc, duration=2.0).R_AE
         assert other.shape == ref.shape
         assert not np.allclose(other, ref, rtol=1e-6, atol=0), eff
+
+
+def test_interrupt_keeps_partial_and_state(monkeypatch, tmp_path):
+    import simulator.run as run_mod
+    from simulator.run import SimulationInterrupted
+
+    real = run_mod.integrate
+    calls = {"n": 0}
+
+    def interrupting(*args, **kwargs):
+        def on_chunk(t):
+            calls["n"] += 1
+            if calls["n"] == 3:
+                raise KeyboardInterrupt
+
+        kwargs["on_chunk"] = on_chunk
+        kwargs["chunk_samples"] = 10
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(run_mod, "integrate", interrupting)
+    scene = scene_from_toml(SMALL)
+    scene.run.transient = 0.0
+    with pytest.raises(SimulationInterrupted) as info:
+        simulate(scene)
+    part = info.value.partial
+    assert not part.complete
+    assert part.R_AE.size == 30  # three chunks of 10 samples
+    assert part.t_end == pytest.approx(part.t0 + 29 * part.dt)
+    # the partial state is the state at t_end: resuming continues the same trajectory
+    monkeypatch.setattr(run_mod, "integrate", real)
+    full = simulate(scene)
+    cont = simulate(scene, duration=1.0, resume_from=part)
+    np.testing.assert_allclose(cont.R_AE, full.R_AE[30:50], rtol=1e-3, atol=1e-12)
+
+
+def test_cli_interrupt_writes_partial(monkeypatch, tmp_path):
+    import simulator.run as run_mod
+    from simulator.run import SimulationInterrupted
+
+    small = simulate(scene_from_toml(SMALL), duration=0.5)
+    small.complete = False
+
+    def fake_simulate(*args, **kwargs):
+        raise SimulationInterrupted(small)
+
+    monkeypatch.setattr(run_mod, "simulate", fake_simulate)
+    out = tmp_path / "p.csv"
+    res = CliRunner().invoke(simulate_command, ["ve_case1i", "--out", str(out), "--no-progress"])
+    assert res.exit_code == 130
+    assert out.exists() and (tmp_path / "p.state.npz").exists()
+    with np.load(tmp_path / "p.state.npz") as d:
+        np.testing.assert_array_equal(d["state"], small.state)
