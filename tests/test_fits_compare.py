@@ -87,3 +87,20 @@ def test_range_selection_errors():
         select_range(np.arange(1.0, 10.0))
     with pytest.raises(ParameterError):
         select_range(np.arange(1.0, 100.0), resolution=0)
+
+
+@pytest.mark.parametrize("discrete", [False, True])
+def test_gof_of_broken_model_rejects_curved_crossover(discrete):
+    """The Appendix's smooth law bends over a decade: a sharp broken law is rejected at large n,
+    while data drawn from the broken law itself are not."""
+    from aetools.fits.broken import fit_broken_power_law
+    from aetools.fits.sampling import sample_smooth_duration
+
+    t = sample_smooth_duration(30000, 0.4, 100.0, 1.0, 1e5, discrete=discrete, seed=3)
+    f = fit_broken_power_law(t, 1.0, 1e5, discrete=discrete)
+    d, p = gof_pvalue(t, f, n_boot=25, seed=0)
+    assert p < 0.05
+    x = sample_broken_power_law(30000, 0.4, 2.4, 100.5, 1.0, 1e5, discrete=discrete, seed=3)
+    g = fit_broken_power_law(x, 1.0, 1e5, discrete=discrete)
+    d2, p2 = gof_pvalue(x, g, n_boot=25, seed=0)
+    assert p2 > 0.05 and d2 < d

@@ -210,7 +210,8 @@ def gof_pvalue(
                         for _ in range(m)
                     ]
                 )
-                Y = np.sort(np.log(xb), axis=1)
+                xb = np.sort(xb, axis=1)
+                Y = np.log(xb)
                 _, a1, a2, xbk = broken_max_loglik_many(
                     Y,
                     fit.xmin,
@@ -224,7 +225,7 @@ def gof_pvalue(
                     p = (a1[r], a2[r], xbk[r])
                     d_b.append(
                         ks_from_sorted(
-                            np.exp(Y[r]),
+                            xb[r],  # the samples (exp(log k) is not an exact integer)
                             lambda v, p=p: broken_cdf(v, *p, fit.xmin, fit.xmax, fit.discrete),
                             discrete=fit.discrete,
                         )
