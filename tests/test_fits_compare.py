@@ -104,3 +104,18 @@ def test_gof_of_broken_model_rejects_curved_crossover(discrete):
     g = fit_broken_power_law(x, 1.0, 1e5, discrete=discrete)
     d2, p2 = gof_pvalue(x, g, n_boot=25, seed=0)
     assert p2 > 0.05 and d2 < d
+
+
+def test_two_stage_range_excludes_junk_below():
+    from aetools.fits.range_selection import select_two_stage_range
+
+    rng = np.random.default_rng(4)
+    x = np.concatenate(
+        [
+            sample_broken_power_law(10000, 0.55, 2.1, 100.0, 3.0, 1e5, seed=4),
+            rng.uniform(0.01, 3.0, 3000),
+        ]
+    )
+    r = select_two_stage_range(x)
+    assert 3.0 / 1.6 < r.xmin < 3.0 * 1.6
+    assert r.xmax == x.max() and abs(r.alpha - 0.55) < 0.05

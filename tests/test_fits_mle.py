@@ -159,3 +159,15 @@ def test_bootstrap_intervals_cover_and_match_fisher():
     fu = fit_power_law(xu, 1.0, np.inf)
     (lo, hi), reps = bootstrap_single(xu, fu, n_boot=200, seed=1)
     assert lo < fu.alpha < hi and np.std(reps) == pytest.approx(fu.stderr, rel=0.25)
+
+
+def test_lsq_slope_close_to_mle_on_clean_data():
+    from aetools.fits.lsq import lsq_exponent
+
+    x = sample_power_law(50000, 0.7, 1.0, 1e4, seed=3)
+    s = lsq_exponent(x, 1.0, 1e4)
+    assert s.n_bins >= 30 and abs(s.exponent - 0.7) < 0.03
+    k = sample_power_law(50000, 1.6, 1.0, 1e4, discrete=True, seed=3)
+    sk = lsq_exponent(k, 1.0, 1e4, discrete=True)
+    assert abs(sk.exponent - 1.6) < 0.05
+    assert np.isnan(lsq_exponent(x, 1.0, 1.5).exponent)  # < 3 bins: no slope
