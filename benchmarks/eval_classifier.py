@@ -78,7 +78,13 @@ def preset_for(case: Case) -> str:
     raise LookupError(f"no simulator preset for {case}")
 
 
-def simulate_case(case: Case, duration: float | None, lle: bool, cache: Path | None):
+def simulate_case(
+    case: Case,
+    duration: float | None,
+    lle: bool,
+    cache: Path | None,
+    transient: float | None = None,
+):
     """Run (or load from ``cache``) the preset of ``case``.
 
     Returns ``(R_AE, dt, equation_lle, preset_name, sim_seconds)``.
@@ -92,11 +98,14 @@ def simulate_case(case: Case, duration: float | None, lle: bool, cache: Path | N
     scene = load_scene(name)
     if lle:
         scene = dataclasses.replace(scene, outputs=dataclasses.replace(scene.outputs, lle=True))
+    if transient is not None:
+        scene = dataclasses.replace(scene, run=dataclasses.replace(scene.run, transient=transient))
     dur = scene.run.duration if duration is None else duration
     path = None
     if cache is not None:
         cache.mkdir(parents=True, exist_ok=True)
-        path = cache / f"{name}_T{dur:g}{'_lle' if lle else ''}.npz"
+        tr = "" if transient is None else f"_tr{transient:g}"
+        path = cache / f"{name}_T{dur:g}{tr}{'_lle' if lle else ''}.npz"
         if path.exists():
             res = load_result(path)
             return res.R_AE, res.dt, res.lle, name, 0.0
@@ -115,6 +124,12 @@ def main() -> None:
         type=float,
         default=None,
         help="time units after the transient (default: the preset's)",
+    )
+    ap.add_argument(
+        "--transient",
+        type=float,
+        default=None,
+        help="time units discarded first (default: the preset's)",
     )
     ap.add_argument("--lle-samples", type=int, default=50_000)
     ap.add_argument("--with-lle", action="store_true", help="pass the series LLE to the classifier")
@@ -137,7 +152,9 @@ def main() -> None:
     idx = range(len(CASES)) if not a.only else a.only
     for i in idx:
         case = CASES[i]
-        r_ae, dt, eq_lle, name, t_sim = simulate_case(case, a.duration, a.equation_lle, a.cache)
+        r_ae, dt, eq_lle, name, t_sim = simulate_case(
+            case, a.duration, a.equation_lle, a.cache, a.transient
+        )
         x = np.asarray(r_ae, dtype=np.float64)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
