@@ -1,8 +1,8 @@
 """Benchmark: the jitted Rodas5P simulator against scipy's LSODA on the same numba RHS.
 
-Run:  python benchmarks/bench_simulator.py [--quick] [--repeat R]
+Run:  python benchmarks/bench_simulator.py [--quick] [--repeat R] [--only-effects]
 
-1. Visco-elastic case 1(i), T time units after a common transient (T = 2000; 200 with
+1. Visco-elastic case 1(i), T time units after a common transient (T = 2000; 50 with
    --quick): ours vs ``solve_ivp(method="LSODA", lband=7, uband=7)`` with the same numba
    right-hand side and the same rtol/atol, in the same run. Prints wall-time medians, the
    ratio, and the statistics of both R_AE signals (mean, and a two-sample KS test of the
@@ -35,13 +35,10 @@ def event_sizes(x: np.ndarray) -> np.ndarray:
     """Max-to-min drop sizes (aetools.events.extract_events when available)."""
     try:
         from aetools.events import extract_events
-
-        ev = extract_events(x)
-        for name in ("sizes", "size", "amplitudes"):
-            if hasattr(ev, name):
-                return np.asarray(getattr(ev, name), dtype=float)
-    except Exception:  # noqa: BLE001 - fall back to the local definition
-        pass
+    except ImportError:
+        extract_events = None
+    if extract_events is not None:
+        return np.asarray(extract_events(x)["size"], dtype=float)
     d = np.diff(x)
     sizes, acc = [], 0.0
     for step in d:
@@ -78,17 +75,10 @@ def run_lsoda(prob, y0, t0, grid):
     return r, sol.nfev
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="short runs (200 time units)")
-    ap.add_argument("--repeat", type=int, default=None, help="repetitions of ours (median)")
-    args = ap.parse_args()
-    T = 50.0 if args.quick else 2000.0
-    rep = args.repeat or (3 if args.quick else 1)
+def compare(T: float, rep: int) -> None:
+    """Ours vs LSODA on VE case 1(i) from a common post-transient state."""
     scene = load_scene("ve_case1i")
     scene.run.transient = 500.0
-    print(f"load average: {os.getloadavg()}")
-    # common transient state (ours), then both integrators from the same state
     warm = simulate(scene, duration=scene.run.dt)  # also compiles
     y0, t0 = warm.state, warm.t_end
     prob, _ = build_problem(scene)
@@ -112,7 +102,10 @@ def main() -> None:
         f"{'Rodas5P (jitted, ours)':<28}{t_ours:>16.2f}{sol.stats.nfev:>12d}{sol.stats.steps:>10d}"
     )
     print(f"{'scipy LSODA (band 7/7)':<28}{t_lsoda:>16.2f}{nfev_ref:>12d}{'':>10}")
-    print(f"speed-up LSODA / ours: {t_lsoda / t_ours:.1f}x")
+    print(
+        f"speed-up LSODA / ours: {t_lsoda / t_ours:.1f}x   "
+        f"(LSODA: {t_lsoda / nfev_ref * 1e6:.1f} us per RHS call)"
+    )
     s1, s2 = event_sizes(ours), event_sizes(ref)
     ks = ks_2samp(s1, s2)
     print(
@@ -124,30 +117,83 @@ def main() -> None:
         f"p = {ks.pvalue:.3g}"
     )
 
-    # cost per time unit of scenes / effects
-    Tc = 50.0 if args.quick else 200.0
+
+def effect_costs(Tc: float, limit: float) -> None:
+    """Cost per time unit of the k0 scene and of the VE scene with each effect changed.
+
+    The VE variants start from the state of the full VE model after its transient (the
+    roller-off variant from its X and v); the k0 scene after its own transient.
+    """
+    ve = load_scene("ve_case1i")
+    ve.run.transient = 500.0
+    dt = ve.run.dt
+    warm = simulate(ve, duration=dt)
     variants = [("VE, all effects", "ve_case1i", {}), ("k0-model", "k0_case1i", {})]
     for eff in ("ve_stiffness", "ve_term1", "ve_term2", "ve_term3"):
         variants.append((f"VE without {eff}", "ve_case1i", {eff: False}))
     variants.append(("VE with keep_denominator", "ve_case1i", {"keep_denominator": True}))
     variants.append(("VE without roller", "ve_case1i", {"roller": False}))
-    print(f"\ncost per time unit ({Tc:g} time units after a 500 transient; each compiled once)")
+    print(f"\ncost per time unit ({Tc:g} time units; at most {limit:g} s wall each)")
     print(f"{'variant':<30}{'ms / time unit':>16}{'steps / tu':>12}{'vs VE':>8}")
     base = None
     for label, preset, eff in variants:
         sc = load_scene(preset)
-        sc.run.transient = 500.0
         for k, v in eff.items():
             setattr(sc.effects, k, v)
-        w0 = simulate(sc, duration=dt)
-        pr, _ = build_problem(sc)
-        pr = dataclasses.replace(pr, y0=w0.state, t0=w0.t_end)
+        pr, nv = build_problem(sc)
+        if preset == "k0_case1i":
+            sc.run.transient = 500.0
+            w0 = simulate(sc, duration=dt)
+            y0, t0 = w0.state, w0.t_end
+        else:
+            t0 = warm.t_end
+            y0 = (
+                warm.state
+                if nv == 4
+                else np.ravel(np.column_stack([warm.state[0::4], warm.state[1::4]]))
+            )
+        pr = dataclasses.replace(pr, y0=y0, t0=t0)
         nn = int(round(Tc / dt))
         w = time.perf_counter()
-        s = integrate(pr, grid_t0=w0.t_end, dt=dt, k_start=1, k_stop=nn + 1)
-        el = (time.perf_counter() - w) / Tc * 1e3
+
+        def stop_if_slow(t, w=w):
+            if time.perf_counter() - w > limit:
+                raise KeyboardInterrupt
+
+        try:
+            s = integrate(
+                pr,
+                grid_t0=t0,
+                dt=dt,
+                k_start=1,
+                k_stop=nn + 1,
+                chunk_samples=20,
+                on_chunk=stop_if_slow,
+            )
+            done, note = Tc, ""
+        except KeyboardInterrupt as exc:
+            s = exc.partial
+            done = max(s.t - t0, 1e-9)
+            note = f"  (stopped after {limit:g} s at {done:.2f} time units)"
+        el = (time.perf_counter() - w) / done * 1e3
         base = base or el
-        print(f"{label:<30}{el:>16.2f}{s.stats.steps / Tc:>12.1f}{el / base:>8.2f}")
+        print(f"{label:<30}{el:>16.2f}{s.stats.steps / done:>12.1f}{el / base:>8.2f}{note}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="short runs (50 time units)")
+    ap.add_argument("--repeat", type=int, default=None, help="repetitions of ours (median)")
+    ap.add_argument(
+        "--only-effects",
+        action="store_true",
+        help="skip the LSODA comparison (effect-cost table only)",
+    )
+    args = ap.parse_args()
+    print(f"load average: {os.getloadavg()}  (2 cores shared: compare ratios, not seconds)")
+    if not args.only_effects:
+        compare(50.0 if args.quick else 2000.0, args.repeat or (3 if args.quick else 1))
+    effect_costs(20.0 if args.quick else 200.0, 20.0 if args.quick else 60.0)
 
 
 if __name__ == "__main__":
