@@ -171,6 +171,9 @@ def effect_costs(Tc: float, limit: float) -> None:
                 on_chunk=stop_if_slow,
             )
             done, note = Tc, ""
+            if s.status != 0:
+                done = max(s.t - t0, 1e-9)
+                note = f"  (FAILED: {s.message} at {done:.4f} time units)"
         except KeyboardInterrupt as exc:
             s = exc.partial
             done = max(s.t - t0, 1e-9)
