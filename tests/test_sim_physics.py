@@ -54,13 +54,27 @@ def test_k0_case1i_bursts_with_period_near_107():
     assert 5e-7 < r.R_AE.max() < 2e-5  # model.md: peaks ~2e-6
 
 
+def _max_autocorrelation(x, dt, lo=50.0, hi=200.0):
+    """Largest normalised autocorrelation at lags lo..hi (a periodic signal: near 1)."""
+    x = x - x.mean()
+    f = np.fft.rfft(x, 2 * x.size)
+    ac = np.fft.irfft(f * np.conj(f))[: x.size]
+    ac /= ac[0]
+    lags = np.arange(int(lo / dt), int(hi / dt))
+    return ac[lags].max(), lags[np.argmax(ac[lags])] * dt
+
+
 def test_ve_case1i_is_irregular():
-    k0 = simulate("k0_case1i", duration=1000.0).R_AE
-    ve = simulate("ve_case1i", duration=1000.0).R_AE
+    k0 = simulate("k0_case1i", duration=1000.0)
+    ve = simulate("ve_case1i", duration=1000.0)
+    ac_k0, lag_k0 = _max_autocorrelation(k0.R_AE, k0.dt)
+    ac_ve, _ = _max_autocorrelation(ve.R_AE, ve.dt)
+    # k0: periodic, the autocorrelation peaks at the burst period; VE: no such period
+    assert ac_k0 > 0.6 and 95.0 < lag_k0 < 120.0
+    assert ac_ve < 0.4
     # the k0 signal is mostly silent, the visco-elastic one active most of the time
-    assert np.mean(ve > 1e-3 * ve.max()) > 2 * np.mean(k0 > 1e-3 * k0.max())
-    # and has many more (smaller) max-to-min events per time unit
-    assert _drops(ve).size > 3 * _drops(k0).size
+    x0, x1 = k0.R_AE, ve.R_AE
+    assert np.mean(x1 > 1e-3 * x1.max()) > 2 * np.mean(x0 > 1e-3 * x0.max())
 
 
 def test_lle_signs():
