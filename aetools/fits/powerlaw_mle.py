@@ -210,6 +210,8 @@ def fit_power_law(
     x = x[np.isfinite(x) & (x > 0)]
     if x.size == 0:
         raise FitError("no positive finite data to fit")
+    if xmin is None and xmax is None and np.min(x) == np.max(x):
+        raise FitError(f"all {x.size} values equal ({x[0]:g}): the exponent is not identified")
     xmin = float(np.min(x)) if xmin is None else float(xmin)
     xmax = float(np.max(x)) if xmax is None else float(xmax)
     _check_range(xmin, xmax, discrete)
