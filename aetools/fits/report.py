@@ -414,7 +414,8 @@ def fit_event_exponents(
         Seed of every bootstrap (LRT, GOF, confidence intervals, scaling relations).
     n_boot
         Poisson-bootstrap replicates for the confidence intervals, x and the scaling relations;
-        the LRT and GOF bootstraps use ``max(19, n_boot // 2)`` parametric samples each.
+        the LRT and GOF bootstraps use ``max(20, n_boot // 2)`` parametric samples each
+        (20 is the fewest for which the LRT p-value can fall below 0.05).
     progress
         Show tqdm progress bars.
 
@@ -435,7 +436,8 @@ def fit_event_exponents(
     fin = np.isfinite(durations)
     if np.any(durations[fin] != np.round(durations[fin])):
         raise ParameterError("durations must be whole numbers of samples")
-    n_lrt = max(19, n_boot // 2)
+    # p = (1 + #)/(1 + B) can be < 0.05 only if B >= 20 (B = 19 gives p >= 0.05 always)
+    n_lrt = max(20, n_boot // 2)
     notes: list[str] = []
     good = np.isfinite(sizes) & (sizes > 0) & fin & (durations >= 1)
     if np.count_nonzero(good) < 10:
