@@ -404,7 +404,8 @@ def broken_cdf(x, alpha1, alpha2, xbreak, xmin, xmax, discrete=False):
         return np.where(below, p1, full1 + p2)
     xc = np.clip(x, xmin, xmax)
     below = xc < xbreak
-    u1 = np.where(below, np.maximum(xc, xmin * (1 + 1e-15)), hi1)
+    # the nudge must survive log(): 1e-15 is below the spacing of log(x) once |log x| > 4.5
+    u1 = np.where(below, np.maximum(xc, xmin * (1 + 1e-12)), hi1)
     p1 = np.exp(piece_moments(alpha1, lo1, u1, False)[0] - logz)
     p1 = np.where(xc <= xmin, 0.0, p1)
     u2 = np.where(below, lo2 * (1 + 1e-12), np.maximum(xc, lo2 * (1 + 1e-12)))
