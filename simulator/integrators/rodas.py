@@ -292,18 +292,22 @@ def advance(
                 for i in range(n):
                     b[i] = f0[i]
             else:
+                # stage combinations, contiguous inner loops (vectorisable)
                 for i in range(n):
-                    acc = y[i]
-                    for j in range(s):
-                        acc += A[s, j] * u[j, i]
-                    ytmp[i] = acc
+                    ytmp[i] = y[i]
+                for j in range(s):
+                    a = A[s, j]
+                    if a != 0.0:
+                        for i in range(n):
+                            ytmp[i] += a * u[j, i]
                 rhs(kind, p, ip, ytmp, ftmp)
                 stats[S_NFEV] += 1
                 for i in range(n):
-                    acc = ftmp[i]
-                    for j in range(s):
-                        acc += (C[s, j] / h) * u[j, i]
-                    b[i] = acc
+                    b[i] = ftmp[i]
+                for j in range(s):
+                    ch = C[s, j] / h
+                    for i in range(n):
+                        b[i] += ch * u[j, i]
             if condense:
                 cond_solve(nsite, ncopy, cmat, cpiv, coef, rcoef, b, zc, cxa)
             else:
@@ -314,10 +318,13 @@ def advance(
         worst = 0
         wmax = -1.0
         for i in range(n):
-            acc = y[i]
-            for j in range(N_STAGES):
-                acc += B[j] * u[j, i]
-            ynew[i] = acc
+            ynew[i] = y[i]
+        for j in range(N_STAGES):
+            bj = B[j]
+            for i in range(n):
+                ynew[i] += bj * u[j, i]
+        for i in range(n):
+            acc = ynew[i]
             if not math.isfinite(acc):
                 if finite:
                     worst = i
