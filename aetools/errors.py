@@ -117,8 +117,14 @@ class IntegrationError(AEToolsError, RuntimeError):
     ``where`` a description of the offending state (site and variable) when known.
     """
 
-    def __init__(self, message: str, *, t: float | None = None, where: str | None = None,
-                 partial: object | None = None) -> None:
+    def __init__(
+        self,
+        message: str,
+        *,
+        t: float | None = None,
+        where: str | None = None,
+        partial: object | None = None,
+    ) -> None:
         self.t = t
         self.where = where
         self.partial = partial
