@@ -66,7 +66,7 @@ _C4 = _A4 * V_MAX**_P4 / F_MAX
 _C0 = _A0 / F_MAX
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _phi_raw(v):
     # one log and two exp instead of three pow calls (the RHS's most expensive part)
     lv = math.log(v)
@@ -79,7 +79,7 @@ def _phi_raw(v):
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _dphi_raw(v):
     return (
         _C1 * _P1 * v ** (_P1 - 1.0)
@@ -89,7 +89,7 @@ def _dphi_raw(v):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def phi(v):
     """Scaled peel force phi(v^s) = f(v^s v_max) / f_max (paper, after eq. (ScDiss)).
 
@@ -103,7 +103,7 @@ def phi(v):
     return _phi_raw(V_TINY) + _dphi_raw(V_TINY) * (v - V_TINY)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def dphi(v):
     """d phi / d v^s, with the same continuation as :func:`phi` below ``V_TINY``."""
     if v >= V_TINY:

@@ -49,7 +49,7 @@ DEN_MIN = 1e-6
 EXP_MAX = 50.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _peel_rhs(p, ip, y, out, roller):
     n = ip[IP_N]
     nv = 4 if roller else 2
@@ -154,20 +154,20 @@ def _peel_rhs(p, ip, y, out, roller):
             out[nv * i + 1] = G / (D * vc)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _lorenz(p, y, out):
     out[0] = p[0] * (y[1] - y[0])
     out[1] = y[0] * (p[1] - y[2]) - y[1]
     out[2] = y[0] * y[1] - p[2] * y[2]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _vdp(p, y, out):
     out[0] = y[1]
     out[1] = p[0] * ((1.0 - y[0] * y[0]) * y[1] - y[0])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rhs_one(kind, p, ip, y, out):
     if kind == KIND_PEEL:
         _peel_rhs(p, ip, y, out, True)
@@ -179,7 +179,7 @@ def _rhs_one(kind, p, ip, y, out):
         _vdp(p, y, out)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def rhs(kind, p, ip, y, out):
     """dy/dt of system ``kind`` into ``out``; with ``ip[IP_PAIR] = 1`` the state is two
     copies ``[y_a, y_b]`` (two nearby trajectories for the Lyapunov exponent), each of size
@@ -192,7 +192,7 @@ def rhs(kind, p, ip, y, out):
         _rhs_one(kind, p, ip, y, out)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def observe(kind, p, ip, y):
     """The scalar output of system ``kind`` at state ``y`` (first copy if paired).
 
@@ -225,7 +225,7 @@ def observe(kind, p, ip, y):
     return y[0]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def peel_xdot(kind, p, ip, y):
     """Xdot_i (eq. (localconstraint)) of every site, for a peel state ``y``."""
     n = ip[IP_N]
@@ -242,7 +242,7 @@ def peel_xdot(kind, p, ip, y):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def fd_jacobian(kind, p, ip, y, f0, kl, ku, jac, ytmp, ftmp, floor):
     """Banded Jacobian by coloured forward differences.
 
@@ -320,7 +320,7 @@ def make_peel_vectors(params: dict, flags: dict, n_sites: int) -> tuple[np.ndarr
     return p, ip
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def n_colours(kind, n, kl, ku):
     """Number of RHS evaluations of one :func:`fd_jacobian` call."""
     ncol = kl + ku + 1
@@ -334,12 +334,12 @@ def n_colours(kind, n, kl, ku):
 __all__ = ["rhs", "observe", "fd_jacobian", "dphi", "make_peel_vectors"]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _acc(jac, kl, row, col, val):
     jac[row, col - row + kl] += val
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _peel_jac(p, ip, y, jac, kl, off, roller):
     """Analytic Jacobian of :func:`_peel_rhs` (the same guards, their derivatives where the
     guard is active are those of the guarded expression) added into ``jac`` at state offset
@@ -579,7 +579,7 @@ def _peel_jac(p, ip, y, jac, kl, off, roller):
             _acc(jac, kl, rX, rv, -vc)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def jacobian(kind, p, ip, y, f0, kl, ku, jac, ytmp, ftmp, floor):
     """Banded Jacobian of :func:`rhs` into ``jac`` (row-band ``jac[i, j - i + kl]``).
 

@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def band_lu(a, kl, ku, piv):
     """Factor, in place, the row-band matrix ``a`` (shape ``(n, 2 kl + ku + 1)``).
 
@@ -54,7 +54,7 @@ def band_lu(a, kl, ku, piv):
     return 0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def band_solve(a, kl, ku, piv, b):
     """Solve ``A x = b`` in place in ``b`` with the factors from :func:`band_lu`."""
     n = a.shape[0]

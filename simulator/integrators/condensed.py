@@ -23,7 +23,7 @@ N_COEF = 6  # per site: px, qx, qa, 1/mxx, 1/maa, mxa
 N_RCOEF = 6  # per condensed row: M[r, X_j], M[r, a_j] for j = i-1, i, i+1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _m(jac, kl, d, r, c):
     val = -jac[r, c - r + kl]
     if r == c:
@@ -44,7 +44,7 @@ def workspace(nsite: int, ncopy: int):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cond_factor(jac, kl, d, nsite, ncopy, cmat, piv, coef, rcoef):
     """Build and factor the condensed matrix (``cmat``: (2 nsite ncopy, 10)); ``coef`` gets
     the per-site elimination coefficients, ``rcoef`` the couplings needed by the solve.
@@ -91,7 +91,7 @@ def cond_factor(jac, kl, d, nsite, ncopy, cmat, piv, coef, rcoef):
     return band_lu(cmat, KC, KC, piv)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cond_solve(nsite, ncopy, cmat, piv, coef, rcoef, b, z, cxa):
     """Solve (d I - J) x = b in place in ``b`` with the factors of :func:`cond_factor`;
     ``z`` (2 nsite ncopy) and ``cxa`` (nsite ncopy, 2) are scratch."""

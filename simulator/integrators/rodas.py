@@ -19,7 +19,9 @@ first stage, so it costs nothing). The step is never forced onto the grid, only 
 of the call (``t_stop``), so the grid does not constrain the step size.
 
 The whole step loop is one ``@njit(cache=True)`` function, :func:`advance`; the caller runs it
-in chunks of time (Python in between for progress bars, Ctrl-C and partial results).
+in chunks of time (Python in between for progress bars, Ctrl-C and partial results). All the
+jitted code uses ``error_model="numpy"`` (no Python division-by-zero checks, which block
+vectorisation): a division by zero gives inf/NaN, which the error test rejects.
 """
 
 from __future__ import annotations
@@ -119,7 +121,7 @@ NONFINITE = 3
 S_STEPS, S_REJECTED, S_NFEV, S_NJEV, S_NLU = range(5)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _put(info, t, h, k_next):
     # also returned, but written here too: after a Ctrl-C the return value is lost
     info[1] = t
@@ -127,7 +129,7 @@ def _put(info, t, h, k_next):
     info[3] = k_next
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _record(
     kind, p, ip, yi, k, k_base, out_obs, site_cols, out_site, decim, field_base, out_field, nstate
 ):
@@ -140,7 +142,7 @@ def _record(
             out_field[row, j] = yi[j]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def advance(
     kind,
     p,
