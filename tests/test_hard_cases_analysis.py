@@ -418,3 +418,25 @@ def test_parameter_errors_are_specific():
         fit_power_law(np.arange(1.0, 10.0), 5.0, 2.0)
     with pytest.raises(ParameterError):
         fit_power_law(np.arange(1.0, 10.0), 1.5, 9.0, discrete=True)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="short chaotic series: Lorenz x, 3000 samples (dt 0.01), u0 = (1, 1, 1): the automatic "
+    "fit range (0, 71) starts at k = 0 and takes the initial alignment transient; LLE 1.99 vs "
+    "0.906 with converged=True, r2 0.996 and no warning",
+)
+def test_lle_short_lorenz_flagged_or_close():
+    from scipy.integrate import solve_ivp
+
+    def f(_t, u):
+        return [10.0 * (u[1] - u[0]), u[0] * (28.0 - u[2]) - u[1], u[0] * u[1] - 8.0 / 3.0 * u[2]]
+
+    t = 20.0 + np.arange(3000) * 0.01
+    sol = solve_ivp(
+        f, (0.0, t[-1]), [1.0, 1.0, 1.0], t_eval=t, rtol=1e-10, atol=1e-10, method="DOP853"
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LyapunovWarning)
+        r = largest_lyapunov_exponent(sol.y[0], dt=0.01)
+    assert (not r.converged) or abs(r.lle - 0.9056) / 0.9056 < 0.25
