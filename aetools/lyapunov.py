@@ -244,23 +244,54 @@ def estimate_min_tsep(x: ArrayLike) -> int:
 # --------------------------------------------------------------------------------------------
 
 
+@numba.njit(cache=True, nogil=True)
+def _brute_nearest_outside(points, query_idx, n_tree, min_tsep):  # pragma: no cover - compiled
+    """Exact Euclidean nearest neighbour of each ``points[query_idx[a]]`` among
+    ``points[:n_tree]`` with index distance ``> min_tsep`` (partial distances cut early)."""
+    nq = query_idx.shape[0]
+    dim = points.shape[1]
+    nn = np.full(nq, -1, dtype=np.int64)
+    dist = np.full(nq, np.inf)
+    for a in range(nq):
+        i = query_idx[a]
+        best = np.inf
+        bj = -1
+        for j in range(n_tree):
+            if abs(j - i) <= min_tsep:
+                continue
+            d = 0.0
+            for c in range(dim):
+                t = points[i, c] - points[j, c]
+                d += t * t
+                if d >= best:
+                    break
+            if d < best:
+                best = d
+                bj = j
+        nn[a] = bj
+        dist[a] = math.sqrt(best) if bj >= 0 else np.inf
+    return nn, dist
+
+
 def _nearest_outside_window(
     tree: cKDTree, points: np.ndarray, query_idx: np.ndarray, min_tsep: int
 ) -> tuple[np.ndarray, np.ndarray]:
     """Nearest neighbour of ``points[query_idx]`` among the tree's points with index distance
     ``> min_tsep``. The tree holds ``points[:n_tree]`` (index = row).
 
-    Queries ``k`` = 8, 32, 128 neighbours and, for the points still without a valid one,
-    ``2 min_tsep + 2``: the window holds at most ``2 min_tsep + 1`` points, so that last query
-    always contains one (as long as the tree has more points than that).
+    Queries ``k`` = 8, 32, 128 neighbours; the points still without a valid one (a slowly
+    varying signal, whose nearest neighbours all lie inside the Theiler window) are resolved by
+    an exact compiled scan over the points outside their window. That scan costs
+    O(n_left * n_tree) time and no memory, where a k-d tree query with ``k = 2 min_tsep + 2``
+    (sure to reach outside the window) would cost O(n_left * min_tsep) memory and was the
+    bottleneck (seconds per call, GB at 2e4 samples).
     """
     n_tree = tree.n
     nn = np.full(query_idx.size, -1, dtype=np.int64)
     dist = np.full(query_idx.size, np.inf)
     todo = np.arange(query_idx.size)
-    ks = [k for k in (8, 32, 128) if k < 2 * min_tsep + 2] + [2 * min_tsep + 2]
-    for k in ks:
-        if todo.size == 0:
+    for k in (8, 32, 128):
+        if todo.size == 0 or k >= 2 * min_tsep + 2:
             break
         k = min(k, n_tree)
         d, j = tree.query(points[query_idx[todo]], k=k)
@@ -274,6 +305,13 @@ def _nearest_outside_window(
         nn[todo[rows]] = j[rows, first[rows]]
         dist[todo[rows]] = d[rows, first[rows]]
         todo = todo[~has]
+    if todo.size:
+        pts = np.ascontiguousarray(points, dtype=np.float64)
+        q = np.ascontiguousarray(query_idx[todo], dtype=np.int64)
+        bn, bd = _brute_nearest_outside(pts, q, n_tree, int(min_tsep))
+        nn[todo] = bn
+        dist[todo] = bd
+        todo = todo[bn < 0]
     if todo.size:
         raise ParameterError(
             f"no neighbour outside the Theiler window (min_tsep={min_tsep}) for "
@@ -548,6 +586,8 @@ def largest_lyapunov_exponent(
     fit_range
         ``(k_start, k_stop)`` of the linear fit (stop exclusive). Default: detected by
         :func:`find_linear_range` (longest run of constant local slope below 90 % of the rise).
+        Given with ``trajectory_len=None``, the curve is at least ``fit_range[1]`` steps long (no
+        adaptive growth).
     max_points
         Reference points followed (a seeded random subset when more are available); all
         delay vectors still serve as neighbour candidates. Default 20 000. Fewer points make a
@@ -598,6 +638,8 @@ def largest_lyapunov_exponent(
                 "few for a divergence curve of 10 steps"
             )
         length = min(max(20, 2 * min_tsep), cap)
+        if fit_range is not None:  # the curve must cover the requested fit
+            length = cap = max(length, int(fit_range[1]))
     else:
         length = cap = int(trajectory_len)
         if length < 2:
@@ -623,7 +665,7 @@ def largest_lyapunov_exponent(
         keep = np.maximum(ref, nn) < m_vec - length + 1
         curve = divergence_curve(x, emb_dim, lag, ref[keep], nn[keep], length, floor=floor)
         rng_fit = fit_range if fit_range is not None else find_linear_range(curve)
-        if not adaptive or length >= cap:
+        if not adaptive or length >= cap or fit_range is not None:
             break
         if rng_fit is not None:
             a, b = rng_fit

@@ -223,3 +223,11 @@ def test_quantised_signal_flagged():
 def test_too_short_series():
     with pytest.raises(SignalTooShortError):
         largest_lyapunov_exponent(logistic_map(30))
+
+
+def test_explicit_fit_range_without_trajectory_len():
+    r = largest_lyapunov_exponent(logistic_map(3000), fit_range=(0, 10))
+    assert r.fit_range == (0, 10) and r.trajectory_len >= 10
+    assert r.lle == pytest.approx(math.log(2.0), rel=0.05)
+    with pytest.raises(ParameterError):
+        largest_lyapunov_exponent(logistic_map(3000), trajectory_len=20, fit_range=(5, 50))
