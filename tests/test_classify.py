@@ -201,6 +201,10 @@ def test_unclassified_single_burst_and_constant():
     x[2000:2100] = np.hanning(100)
     c = classify_signal(x)
     assert c.type == "unclassified"
+    spike = np.zeros(5000)
+    spike[100:105] = 1.0  # active in 0.1 % of the samples: below the 99.5 % quantile
+    assert classify_signal(spike).type == "unclassified"
+    assert "1 burst" in classify_signal(spike).reason
     c0 = classify_signal(np.ones(100))
     assert c0.type == "unclassified" and "constant" in c0.reason
 

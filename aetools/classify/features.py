@@ -92,6 +92,8 @@ def noise_floor(x: np.ndarray) -> tuple[float, float, float]:
     quantile when the signal has negative values (baseline-shifted data)."""
     lo, a = np.quantile(x, [0.01, 0.995])
     b = 0.0 if float(np.min(x)) >= 0.0 else float(lo)
+    if a <= b:  # activity in fewer than 0.5 % of the samples: the maximum is the level
+        a = float(np.max(x))
     return float(b + FLOOR_FRACTION * (a - b)), float(b), float(a)
 
 
