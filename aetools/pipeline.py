@@ -50,6 +50,7 @@ def _stage_exponents(result: AnalysisResult, opts: dict[str, Any]) -> None:
         seed=opts["seed"],
         n_boot=opts["n_boot"],
         progress=opts["progress"],
+        time_label=result.signal.time_label,
     )
 
 

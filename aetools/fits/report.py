@@ -98,6 +98,8 @@ class QuantityExponents:
     lsq_stage2: LsqSlope | None = None
     ci: dict[str, tuple[float, float]] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    #: Display name of the time unit of durations (``s``, ``samples``, ``time units``).
+    time_label: str = "time units"
 
     @property
     def two_stage(self) -> bool:
@@ -209,7 +211,7 @@ class QuantityExponents:
 
     def summary_lines(self) -> list[str]:
         a, u = self.symbol, self.unit
-        unit_s = "" if not self.discrete else (" s" if u != 1.0 else " samples")
+        unit_s = "" if not self.discrete else (f" {self.time_label}" if u != 1.0 else " samples")
         L = [
             f"  {self.quantity}: {self.n_events} events, fitted range [{self.xmin:.4g}, "
             f"{self.xmax:.4g}]{unit_s} ({self.single.n} in range), chosen: {self.chosen}"
@@ -307,7 +309,12 @@ class ExponentReport:
             x = self.x
             L.append(
                 f"  x (dR ~ <T>_c^x) = {x.x:.3f} +- {x.stderr:.3f} (bootstrap), "
-                f"{x.n_bins} size bins, {x.n_events} events"
+                + (
+                    f"{x.n_bins} size bins, "
+                    if x.method == "binned"
+                    else "regression of log dR on log T over the events, "
+                )
+                + f"{x.n_events} events"
             )
         L.append("  Scaling relations (satisfied = within 2 sigma):")
         for v in self.scaling:
@@ -398,6 +405,7 @@ def fit_event_exponents(
     seed: int = 0,
     n_boot: int = 200,
     progress: bool = False,
+    time_label: str = "time units",
 ) -> ExponentReport:
     """Fit every exponent of an event catalogue and test the scaling relations.
 
@@ -418,6 +426,8 @@ def fit_event_exponents(
         (20 is the fewest for which the LRT p-value can fall below 0.05).
     progress
         Show tqdm progress bars.
+    time_label
+        Name of the time unit of ``unit`` for the summary lines (``s``, ``time units``).
 
     Returns
     -------
@@ -459,6 +469,8 @@ def fit_event_exponents(
             quants[name] = None
             notes.append(f"{name} exponents not fitted: {exc}")
     qs, qd = quants["size"], quants["duration"]
+    if qd is not None:
+        qd.time_label = time_label
 
     # joint Poisson bootstrap over events
     reps: dict[str, list] = {
