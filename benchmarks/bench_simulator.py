@@ -25,6 +25,7 @@ from scipy.stats import ks_2samp
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
+from aetools.events import extract_events  # noqa: E402
 from simulator import terms  # noqa: E402
 from simulator.integrators.base import integrate  # noqa: E402
 from simulator.run import build_problem, simulate  # noqa: E402
@@ -32,24 +33,8 @@ from simulator.scene import load_scene  # noqa: E402
 
 
 def event_sizes(x: np.ndarray) -> np.ndarray:
-    """Max-to-min drop sizes (aetools.events.extract_events when available)."""
-    try:
-        from aetools.events import extract_events
-    except ImportError:
-        extract_events = None
-    if extract_events is not None:
-        return np.asarray(extract_events(x)["size"], dtype=float)
-    d = np.diff(x)
-    sizes, acc = [], 0.0
-    for step in d:
-        if step < 0:
-            acc -= step
-        elif acc > 0:
-            sizes.append(acc)
-            acc = 0.0
-    if acc > 0:
-        sizes.append(acc)
-    return np.asarray(sizes)
+    """Max-to-min drop sizes, as the analysis computes them."""
+    return np.asarray(extract_events(x)["size"], dtype=float)
 
 
 def run_lsoda(prob, y0, t0, grid):
