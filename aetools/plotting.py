@@ -173,24 +173,37 @@ def plot_analysis(result: Any, out: str | os.PathLike[str]) -> Path:
 
 
 def plot_simulation_npz(path: str | os.PathLike[str], out: str | os.PathLike[str]) -> Path:
-    """R_AE against time and, when the file holds it, the space-time plot of v(r, t)."""
+    """The paper's figure-2 panels from a simulator NPZ: R_AE against time; when stored, the
+    space-time plot of v(r, t) and the (X, v) orbit of the recorded site (log v: the orbit
+    spans the slow and fast branches of the peel force)."""
     out = Path(out)
     _check_suffix(out)
     plt = _pyplot()
     with np.load(path, allow_pickle=False) as z:
+        if "R_AE" not in z or "dt" not in z:
+            raise InputError("not a simulator NPZ (no 'R_AE' and 'dt' arrays)", path=path)
         r = np.asarray(z["R_AE"], dtype=float)
         dt = float(z["dt"])
         t0 = float(z["t0"]) if "t0" in z else 0.0
         v_field = np.asarray(z["v_field"]) if "v_field" in z else None
-        v_dt = float(z["v_field_dt"]) if "v_field_dt" in z else None
+        v_dt = float(z["field_dt"]) if "field_dt" in z else None
+        site = (
+            (np.asarray(z["site_X"]), np.asarray(z["site_v"]))
+            if "site_X" in z and "site_v" in z
+            else None
+        )
     t = t0 + dt * np.arange(r.size)
-    n_rows = 2 if v_field is not None else 1
-    fig, axes = plt.subplots(n_rows, 1, figsize=(10, 3.2 * n_rows), squeeze=False)
-    axes[0, 0].plot(t, r, lw=0.5, color="k")
-    axes[0, 0].set_xlabel("t")
-    axes[0, 0].set_ylabel("R_AE")
+    n_rows = 1 + (v_field is not None)
+    fig = plt.figure(figsize=(13 if site is not None else 10, 3.2 * n_rows))
+    gs = fig.add_gridspec(n_rows, 3 if site is not None else 1)
+    width = slice(0, 2) if site is not None else slice(0, 1)
+    ax_r = fig.add_subplot(gs[0, width])
+    ax_r.plot(t, r, lw=0.5, color="k")
+    ax_r.set_xlim(t[0], t[-1])
+    ax_r.set_xlabel("t (time units)")
+    ax_r.set_ylabel("R_AE")
     if v_field is not None:
-        ax = axes[1, 0]
+        ax = fig.add_subplot(gs[1, width], sharex=ax_r)
         tdt = v_dt if v_dt is not None else dt * max(1, r.size // max(v_field.shape[0], 1))
         im = ax.imshow(
             np.log10(np.maximum(v_field.T, 1e-6)),
@@ -199,9 +212,16 @@ def plot_simulation_npz(path: str | os.PathLike[str], out: str | os.PathLike[str
             extent=(t0, t0 + tdt * v_field.shape[0], 0, v_field.shape[1]),
             cmap="viridis",
         )
-        ax.set_xlabel("t")
+        ax.set_xlabel("t (time units)")
         ax.set_ylabel("site r")
-        fig.colorbar(im, ax=ax, label="log10 v(r, t)")
+        cax = ax.inset_axes((1.01, 0.0, 0.015, 1.0))
+        fig.colorbar(im, cax=cax, label="log10 v(r, t)")
+    if site is not None:
+        ax = fig.add_subplot(gs[:, 2])
+        ax.semilogy(site[0], np.maximum(site[1], 1e-12), lw=0.5, color="C0")
+        ax.set_xlabel("X (recorded site)")
+        ax.set_ylabel("v (recorded site)")
+        ax.set_title("(X, v) orbit", fontsize=9)
     fig.tight_layout()
     _save(fig, out)
     plt.close(fig)

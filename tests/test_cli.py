@@ -92,3 +92,29 @@ def test_include_partial_on_bundled_sample():
     assert a.exit_code == 0 and b.exit_code == 0
     assert "327 max-to-min drops" in a.stdout  # data/samples/README.md: 327, 329 with partials
     assert "329 max-to-min drops" in b.stdout
+
+
+def test_plot_simulator_npz_with_fields(tmp_path):
+    rng = np.random.default_rng(0)
+    p = tmp_path / "sim.npz"
+    np.savez(
+        p,
+        R_AE=np.abs(rng.normal(size=400)),
+        dt=np.float64(0.05),
+        t0=np.float64(10.0),
+        v_field=np.exp(rng.normal(size=(20, 8))),
+        field_dt=np.float64(1.0),
+        site_X=np.linspace(0.5, 1.0, 400),
+        site_v=np.exp(rng.normal(size=400)),
+    )
+    r = run("plot", p, "-o", tmp_path / "sim.png")
+    assert r.exit_code == 0, r.stderr
+    assert (tmp_path / "sim.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (tmp_path / "sim.pdf").read_bytes()[:4] == b"%PDF"
+
+
+def test_plot_npz_without_rae_is_one_line_error(tmp_path):
+    p = tmp_path / "x.npz"
+    np.savez(p, a=np.arange(3))
+    r = run("plot", p)
+    assert r.exit_code == 2 and "not a simulator NPZ" in r.stderr
