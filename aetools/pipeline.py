@@ -220,9 +220,6 @@ def analyze(
         t = time.perf_counter()
         try:
             stage(result, opts)
-        except ImportError as exc:
-            log.warning("stage %s unavailable: %s", name, exc)
-            result.skipped[name] = f"not available in this installation ({exc})"
         except AEToolsError as exc:
             log.info("stage %s not run: %s", name, exc)
             result.skipped[name] = str(exc)
