@@ -11,6 +11,14 @@ attractor by delay embedding and follows the divergence of nearest neighbours:
    ``d(k) = < ln |y_{i+k} - y_{j+k}| >_i``  (Rosenstein et al. 1993, Eq. 10).
 4. ``d(k) ~ d(0) + lambda k dt`` on its linear range: the slope of a least-squares line over
    that range, divided by ``dt``, is the LLE per unit time.
+5. With an automatic ``emb_dim``, the estimate must be stable under ``m -> m+1`` (once the
+   attractor is unfolded the exponent no longer depends on ``m``; Rosenstein et al. 1993
+   test their method over a range of ``m``): it is
+   recomputed at ``m + 1, m + 2, ...`` and the first pair of consecutive dimensions that agree
+   gives the result (the larger one); no agreeing pair within ``DIM_CHECK_EXTRA`` dimensions:
+   flagged. This catches a dimension too low for the attractor (a quasi-periodic 2-torus at
+   FNN's m = 3) and a linear range misplaced onto the initial alignment transient (a short
+   Lorenz series at m = 3), both of which otherwise pass as converged.
 
 Unlike ``nolds.lyap_r`` (which builds the full ``N x N`` distance matrix: 512 MB for 8000
 samples), neighbours come from a k-d tree (:class:`scipy.spatial.cKDTree`), so memory is
@@ -66,6 +74,12 @@ FNN_POINTS = 5_000
 FNN_THRESHOLD = 0.01
 #: Above this fraction of coinciding neighbour pairs (quantised data) the result is flagged.
 MAX_ZERO_FRACTION = 0.1
+#: Embedding-dimension check: relative tolerance between the estimates at m and m + 1.
+DIM_RTOL = 0.1
+#: Embedding-dimension check: absolute tolerance, ln-growth per mean period (``min_tsep``).
+DIM_ATOL = 0.05
+#: Embedding-dimension check: at most this many dimensions above the FNN choice are tried.
+DIM_CHECK_EXTRA = 3
 #: Minimum rise of the divergence curve (in ln units) for exponential divergence to count.
 MIN_RISE = math.log(4.0)
 
@@ -97,13 +111,17 @@ class LyapunovResult:
         Coefficient of determination of the linear fit.
     converged
         True when a linear range was found and the curve saturates within
-        ``trajectory_len`` (or the signal shows no divergence at all: a regular signal, LLE 0).
+        ``trajectory_len`` (or the signal shows no divergence at all: a regular signal, LLE 0),
+        and, with an automatic ``emb_dim``, the estimate is stable under ``m -> m+1``.
     warning
         Why the result is not trustworthy, or None.
     n_ref
         Number of reference points averaged.
     dt
         Sampling interval used to convert to per unit time.
+    lle_by_dim
+        Per-sample estimates of the embedding-dimension check, ``{m: lle_per_sample}``
+        (empty when ``emb_dim`` was given or the FNN-dimension result did not converge).
     """
 
     lle: float
@@ -120,6 +138,7 @@ class LyapunovResult:
     warning: str | None
     n_ref: int
     dt: float
+    lle_by_dim: dict[int, float] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary (NaN becomes None)."""
@@ -132,6 +151,9 @@ class LyapunovResult:
         for key in ("emb_dim", "lag", "min_tsep", "trajectory_len", "n_ref"):
             d[key] = int(d[key])
         d["converged"] = bool(self.converged)
+        d["lle_by_dim"] = {
+            str(int(m)): _json_float(v / self.dt) for m, v in self.lle_by_dim.items()
+        }
         return d
 
 
@@ -568,8 +590,16 @@ def largest_lyapunov_exponent(
     emb_dim
         Embedding dimension. Default: false nearest neighbours (Kennel et al. 1992,
         :func:`estimate_emb_dim`), the smallest dimension with < 1 % false neighbours, capped
-        at 10. Too small folds the attractor (spurious close neighbours, exponent too large);
-        too large dilutes neighbours with noise.
+        at 10, then the dimension check: the estimate is recomputed at ``m + 1``, ``m + 2``,
+        ... (at most ``DIM_CHECK_EXTRA`` = 3 more) until two consecutive dimensions agree,
+        ``|l_m - l_{m+1}| <= 0.1 max(|l_m|, |l_{m+1}|) + 0.05 / min_tsep`` per sample (10 %,
+        plus 5 % growth of the neighbour distance per mean period so that two near-zero
+        values of a regular signal agree); the larger dimension's result is returned, and
+        ``lle_by_dim`` records every estimate. No agreeing pair: the FNN-dimension result with
+        ``converged=False`` and a warning. The check runs only when the FNN result converged
+        (it costs one more estimate, about doubling the run time). Given explicitly, no check.
+        Too small folds the attractor (spurious close neighbours, exponent too large); too
+        large dilutes neighbours with noise.
     lag
         Delay in samples. Default: first drop of the autocorrelation below ``1 - 1/e``
         (:func:`estimate_lag`, Rosenstein's choice). Sets how much each coordinate adds.
@@ -605,15 +635,17 @@ def largest_lyapunov_exponent(
         curve). A curve that rises by less than a factor 4 overall
         (``ln 4``) shows no exponential divergence: a regular (periodic or quasi-periodic)
         signal, reported as the slope of the whole curve (about 0) with ``converged=True``.
+        With an automatic ``emb_dim``, also flagged when the estimate is not stable under
+        ``m -> m+1`` (see ``emb_dim``).
     """
     x = _as_series(x)
     if not (dt > 0 and math.isfinite(dt)):
         raise ParameterError(f"dt must be positive and finite, got {dt}")
-    n = x.size
     if min_tsep is None:
         min_tsep = estimate_min_tsep(x)
     if lag is None:
         lag = estimate_lag(x)
+    auto_dim = emb_dim is None
     if emb_dim is None:
         emb_dim = estimate_emb_dim(x, lag, min_tsep=min_tsep, seed=seed)
     for name, v, lo in (("emb_dim", emb_dim, 1), ("lag", lag, 1), ("min_tsep", min_tsep, 0)):
@@ -625,6 +657,87 @@ def largest_lyapunov_exponent(
     if max_points < 10:
         raise ParameterError(f"max_points must be >= 10, got {max_points}")
 
+    kw: dict[str, Any] = dict(
+        dt=float(dt),
+        lag=lag,
+        min_tsep=min_tsep,
+        trajectory_len=trajectory_len,
+        fit_range=fit_range,
+        max_points=int(max_points),
+        seed=seed,
+    )
+    res = _lle_at_dim(x, emb_dim, **kw)
+    if auto_dim and res.converged:
+        res = _check_emb_dim(x, res, kw)
+    if res.warning is not None:
+        _warn(res.warning)
+    return res
+
+
+def _stable(a: LyapunovResult, b: LyapunovResult) -> bool:
+    """True when two estimates agree: ``|a - b| <= DIM_RTOL max(|a|, |b|) + DIM_ATOL / T``
+    per sample, ``T = max(min_tsep, 1)`` the mean period (5 % growth of the neighbour distance
+    per mean period: what separates a regular signal from a slow divergence)."""
+    sa, sb = a.lle_per_sample, b.lle_per_sample
+    if not (a.converged and b.converged and math.isfinite(sa) and math.isfinite(sb)):
+        return False
+    tol = DIM_RTOL * max(abs(sa), abs(sb)) + DIM_ATOL / max(a.min_tsep, 1)
+    return abs(sa - sb) <= tol
+
+
+def _check_emb_dim(x: np.ndarray, res: LyapunovResult, kw: dict[str, Any]) -> LyapunovResult:
+    """Embedding-dimension check of an automatic result (see ``largest_lyapunov_exponent``):
+    recompute at ``m + 1, m + 2, ...`` (at most ``DIM_CHECK_EXTRA`` more dimensions) and return
+    the larger-dimension result of the first pair of consecutive dimensions that agree
+    (:func:`_stable`); if none does, the result at the FNN dimension, flagged."""
+    by_dim = {res.emb_dim: res.lle_per_sample}
+    prev = res
+    for m in range(res.emb_dim + 1, res.emb_dim + 1 + DIM_CHECK_EXTRA):
+        try:
+            nxt = _lle_at_dim(x, m, **kw)
+        except (SignalTooShortError, ParameterError) as exc:
+            # the series cannot carry a higher dimension: the result stays unchecked
+            logger.info("LLE: embedding-dimension check stopped at m=%d: %s", m, exc)
+            break
+        by_dim[m] = nxt.lle_per_sample
+        if _stable(prev, nxt):
+            nxt.lle_by_dim = by_dim
+            if m > res.emb_dim + 1:
+                logger.info(
+                    "LLE: emb_dim %d (FNN) -> %d: the estimate is stable from m=%d on",
+                    res.emb_dim,
+                    m,
+                    m - 1,
+                )
+            return nxt
+        prev = nxt
+    res.lle_by_dim = by_dim
+    if len(by_dim) == 1:
+        return res
+    res.converged = False
+    values = ", ".join(f"m={m}: {v / res.dt:.4g}" for m, v in by_dim.items())
+    res.warning = (
+        f"the LLE is not stable under emb_dim m -> m+1 ({values} per unit time): the "
+        "embedding does not unfold the attractor, or the linear range is misplaced"
+    )
+    return res
+
+
+def _lle_at_dim(
+    x: np.ndarray,
+    emb_dim: int,
+    *,
+    dt: float,
+    lag: int,
+    min_tsep: int,
+    trajectory_len: int | None,
+    fit_range: tuple[int, int] | None,
+    max_points: int,
+    seed: int,
+) -> LyapunovResult:
+    """Rosenstein estimate at fixed embedding parameters (no warning emitted: the caller
+    warns once with ``result.warning``)."""
+    n = x.size
     emb = delay_embedding(x, emb_dim, lag)
     # distances below 1e-10 of the signal's spread are rounding noise
     floor = 1e-10 * float(np.std(x)) * math.sqrt(emb_dim)
@@ -716,8 +829,6 @@ def largest_lyapunov_exponent(
             f"{100 * zero_frac:.0f} % of the nearest-neighbour pairs coincide exactly "
             "(quantised signal): the divergence curve is biased"
         )
-    if warning is not None:
-        _warn(warning)
     return LyapunovResult(
         lle=slope / dt,
         lle_per_sample=slope,

@@ -359,13 +359,6 @@ def test_lle_periodic_near_zero():
     json.dumps(r.to_dict(), allow_nan=False)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="quasi-periodic (periods 37.3 and 50 samples): FNN picks emb_dim 3, too low for the "
-    "2-torus; self-intersections of the projection give neighbours that separate, and the "
-    "'no divergence' branch reports slope 0.0025/sample (13 % per 50 samples) as converged; "
-    "with emb_dim >= 5 it is < 2 %",
-)
 def test_lle_quasi_periodic_near_zero():
     i = np.arange(5000)
     x = np.sin(2 * np.pi * i / 37.3) + 0.5 * np.sin(2 * np.pi * i / 50.0)
@@ -420,12 +413,6 @@ def test_parameter_errors_are_specific():
         fit_power_law(np.arange(1.0, 10.0), 1.5, 9.0, discrete=True)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="short chaotic series: Lorenz x, 3000 samples (dt 0.01), u0 = (1, 1, 1): the automatic "
-    "fit range (0, 71) starts at k = 0 and takes the initial alignment transient; LLE 1.99 vs "
-    "0.906 with converged=True, r2 0.996 and no warning",
-)
 def test_lle_short_lorenz_flagged_or_close():
     from scipy.integrate import solve_ivp
 

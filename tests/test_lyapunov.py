@@ -231,3 +231,36 @@ def test_explicit_fit_range_without_trajectory_len():
     assert r.lle == pytest.approx(math.log(2.0), rel=0.05)
     with pytest.raises(ParameterError):
         largest_lyapunov_exponent(logistic_map(3000), trajectory_len=20, fit_range=(5, 50))
+
+
+def test_emb_dim_check_short_lorenz(monkeypatch):
+    """3000 samples of Lorenz x: at the FNN dimension 3 the automatic fit range takes the
+    initial alignment transient (2.0 per unit time, r2 0.996); the estimate changes at m = 4
+    (1.01) and is stable from m = 4 to 5, so the m = 5 result is reported. With the check
+    limited to m + 1 no stable pair exists and the result is flagged, never silently wrong."""
+    x = lorenz_x(3000)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", LyapunovWarning)
+        r = largest_lyapunov_exponent(x, dt=0.01)
+    assert r.converged and r.emb_dim == 5
+    assert sorted(r.lle_by_dim) == [3, 4, 5]
+    assert r.lle_by_dim[3] / 0.01 > 1.5 * LORENZ_LLE  # the transient-dominated FNN estimate
+    assert r.lle == pytest.approx(LORENZ_LLE, rel=0.15)
+    assert r.lle_by_dim[5] == r.lle_per_sample
+    d = json.loads(json.dumps(r.to_dict(), allow_nan=False))
+    assert set(d["lle_by_dim"]) == {"3", "4", "5"}
+
+    monkeypatch.setattr("aetools.lyapunov.DIM_CHECK_EXTRA", 1)
+    with pytest.warns(LyapunovWarning, match="not stable under emb_dim"):
+        f = largest_lyapunov_exponent(x, dt=0.01)
+    assert not f.converged and f.emb_dim == 3 and sorted(f.lle_by_dim) == [3, 4]
+
+
+def test_emb_dim_check_only_when_automatic():
+    x = logistic_map(3000)
+    r = largest_lyapunov_exponent(x, emb_dim=2)
+    assert r.emb_dim == 2 and r.lle_by_dim == {}
+    auto = largest_lyapunov_exponent(x)
+    # FNN gives 2; the estimates at 2 and 3 agree (ln 2 either way), the m = 3 one is reported
+    assert auto.emb_dim == 3 and sorted(auto.lle_by_dim) == [2, 3]
+    assert auto.lle == pytest.approx(math.log(2.0), rel=0.05)
