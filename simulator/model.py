@@ -68,15 +68,11 @@ _C0 = _A0 / F_MAX
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _phi_raw(v):
-    # one log and two exp instead of three pow calls (the RHS's most expensive part)
-    lv = math.log(v)
-    return (
-        _C1 * math.exp(_P1 * lv)
-        + _C2 * math.exp(_P2 * lv)
-        + _C3 * math.exp(_S3 * v)
-        - _C4 * math.sqrt(v)
-        - _C0
-    )
+    # The RHS's most expensive part. v^0.16 = exp(0.16 log v) and v^0.34 = sqrt(v) / v^0.16
+    # (0.34 = 0.5 - 0.16): one log, two exp, one sqrt instead of three pow calls.
+    a = math.exp(_P2 * math.log(v))
+    sq = math.sqrt(v)
+    return _C1 * (sq / a) + _C2 * a + _C3 * math.exp(_S3 * v) - _C4 * sq - _C0
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -87,6 +83,18 @@ def _dphi_raw(v):
         + _C3 * _S3 * math.exp(_S3 * v)
         - _C4 * _P4 * v ** (_P4 - 1.0)
     )
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _phi_dphi_raw(v):
+    # phi and its derivative from the same powers: d(c v^p)/dv = p (c v^p) / v
+    a = math.exp(_P2 * math.log(v))
+    sq = math.sqrt(v)
+    t1 = _C1 * (sq / a)
+    t2 = _C2 * a
+    t3 = _C3 * math.exp(_S3 * v)
+    t4 = _C4 * sq
+    return t1 + t2 + t3 - t4 - _C0, (_P1 * t1 + _P2 * t2 - _P4 * t4) / v + _S3 * t3
 
 
 @njit(cache=True, error_model="numpy")
@@ -109,6 +117,15 @@ def dphi(v):
     if v >= V_TINY:
         return _dphi_raw(v)
     return _dphi_raw(V_TINY)
+
+
+@njit(cache=True, error_model="numpy")
+def phi_dphi(v):
+    """``(phi(v), dphi(v))`` sharing one log, two exp and one sqrt (for the Jacobian); the same
+    continuation below ``V_TINY`` as :func:`phi` and :func:`dphi`."""
+    if v >= V_TINY:
+        return _phi_dphi_raw(v)
+    return _phi_raw(V_TINY) + _dphi_raw(V_TINY) * (v - V_TINY), _dphi_raw(V_TINY)
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .model import V_TINY, dphi, phi
+from .model import V_TINY, dphi, phi, phi_dphi
 
 # Kinds of system.
 KIND_LORENZ = 0
@@ -49,11 +49,51 @@ DEN_MIN = 1e-6
 EXP_MAX = 50.0
 
 
+#: Below this |alpha| sin and cos are Taylor polynomials (physical runs: |alpha| < 0.2).
+SINCOS_POLY_MAX = 0.25
+# Taylor coefficients: (-1)^k / (2k+1)! for sin (a^3 .. a^13), (-1)^k / (2k)! for cos (a^2 ..
+# a^14). The first omitted terms are < 3e-21 relative for |alpha| < 0.25.
+_S3, _S5, _S7, _S9, _S11, _S13 = [(-1.0) ** k / math.factorial(2 * k + 1) for k in range(1, 7)]
+_C2, _C4, _C6, _C8, _C10, _C12, _C14 = [(-1.0) ** k / math.factorial(2 * k) for k in range(1, 8)]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _sincos(a):
+    """(sin a, cos a): Taylor polynomials for |a| < SINCOS_POLY_MAX (faithfully rounded, as
+    libm: within 1 ulp, checked against mpmath; ~5x cheaper than the two libm calls, which
+    were ~20 % of an RHS call), libm beyond (and for NaN/inf)."""
+    if abs(a) < SINCOS_POLY_MAX:
+        z = a * a
+        s = a + a * z * (_S3 + z * (_S5 + z * (_S7 + z * (_S9 + z * (_S11 + z * _S13)))))
+        c = 1.0 + z * (_C2 + z * (_C4 + z * (_C6 + z * (_C8 + z * (_C10 + z * (_C12 + z * _C14))))))
+        return s, c
+    return math.sin(a), math.cos(a)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _site_kin(p, y, j, nv, roller):
+    """Per-site kinematics of site ``j``: (Xdot, sin alpha, cos alpha, g = l/L, L)."""
+    V = p[P_V]
+    vc = p[P_VC]
+    R = p[P_R]
+    ll = p[P_L]
+    v = y[nv * j + 1]
+    if roller:
+        a = y[nv * j + 2]
+        w = y[nv * j + 3]
+        s, c = _sincos(a)
+        L = math.sqrt(ll * ll + R * R - 2.0 * ll * R * c)
+        g = ll / L
+        return (V - v) * vc + R * g * s * w, s, c, g, L
+    return (V - v) * vc, 0.0, 1.0, 1.0, 1.0
+
+
 @njit(cache=True, error_model="numpy")
 def _peel_rhs(p, ip, y, out, roller):
+    # One pass over the sites with the neighbours' kinematics rolled along (each site's sin,
+    # cos, sqrt computed once; no work arrays: allocation costs ~10 % of a call at N = 50).
     n = ip[IP_N]
     nv = 4 if roller else 2
-    V = p[P_V]
     vc = p[P_VC]
     Cf = p[P_CF]
     R = p[P_R]
@@ -69,40 +109,24 @@ def _peel_rhs(p, ip, y, out, roller):
     ve3 = ip[IP_VE3] != 0
     keep_den = ip[IP_DEN] != 0
     need_e = ve_k or ve1 or ve2 or ve3 or keep_den
-    xd = np.empty(n)
-    ss = np.empty(n)
-    cc = np.empty(n)
-    gg = np.empty(n)
-    LL = np.empty(n)
-    for i in range(n):
-        v = y[nv * i + 1]
-        if roller:
-            a = y[nv * i + 2]
-            w = y[nv * i + 3]
-            s = math.sin(a)
-            c = math.cos(a)
-            L = math.sqrt(ll * ll + R * R - 2.0 * ll * R * c)
-            g = ll / L
-            ss[i] = s
-            cc[i] = c
-            gg[i] = g
-            LL[i] = L
-            xd[i] = (V - v) * vc + R * g * s * w
-        else:
-            xd[i] = (V - v) * vc
+    # site i's kinematics (xd0, s, c, g, L); its neighbours' Xdot: xdm (i - 1), xdp (i + 1)
+    xd0, s, c, g, L = _site_kin(p, y, 0, nv, roller)
+    xdm = xd0
     for i in range(n):
         im = i - 1 if i > 0 else 0
         iq = i + 1 if i < n - 1 else n - 1
+        if i < n - 1:
+            xdp, sp, cp, gp, Lp = _site_kin(p, y, iq, nv, roller)
+        else:
+            xdp, sp, cp, gp, Lp = xd0, s, c, g, L
         X = y[nv * i]
         v = y[nv * i + 1]
         Xm = y[nv * im]
         Xp = y[nv * iq]
         lapX = Xp - 2.0 * X + Xm
-        lapXd = xd[iq] - 2.0 * xd[i] + xd[im]
+        lapXd = xdp - 2.0 * xd0 + xdm
         ph = phi(v)
         if roller:
-            s = ss[i]
-            g = gg[i]
             den1 = 1.0 + g * s
             if den1 < DEN_MIN:
                 den1 = DEN_MIN
@@ -122,9 +146,9 @@ def _peel_rhs(p, ip, y, out, roller):
             if ve_k:
                 k = kg0 + dk * e
             if ve1:
-                G += (dk / (2.0 * tau * vc)) * (xd[i] / (vg * vg)) * gX * gX * e * (1.0 - arg)
+                G += (dk / (2.0 * tau * vc)) * (xd0 / (vg * vg)) * gX * gX * e * (1.0 - arg)
             if ve2:
-                gXd = 0.5 * (xd[iq] - xd[im])
+                gXd = 0.5 * (xdp - xdm)
                 G += (dk / (tau * vc)) * (X / (vg * vg)) * gX * gXd * e
             if ve3:
                 G -= (dk / (2.0 * tau * vg)) * gX * gX * e
@@ -134,8 +158,6 @@ def _peel_rhs(p, ip, y, out, roller):
                 )
         G += X - k * lapX - ph / den1 - gam * lapXd
         if roller:
-            c = cc[i]
-            L = LL[i]
             w = y[nv * i + 3]
             num = G + R * g * w * w * (c - R * ll * s * s / (L * L))
             num -= Cf * R * R * g * g * s * s * ph / den1
@@ -143,15 +165,17 @@ def _peel_rhs(p, ip, y, out, roller):
             if abs(den) < DEN_MIN:
                 den = DEN_MIN if den >= 0.0 else -DEN_MIN
             vcvdot = num / den
-            out[nv * i] = xd[i]
+            out[nv * i] = xd0
             out[nv * i + 1] = vcvdot / vc
             out[nv * i + 2] = w
             out[nv * i + 3] = -vcvdot / R - Cf * R * g * s * ph / den1
         else:
             if abs(D) < DEN_MIN:
                 D = DEN_MIN if D >= 0.0 else -DEN_MIN
-            out[nv * i] = xd[i]
+            out[nv * i] = xd0
             out[nv * i + 1] = G / (D * vc)
+        xdm = xd0
+        xd0, s, c, g, L = xdp, sp, cp, gp, Lp
 
 
 @njit(cache=True, error_model="numpy")
@@ -376,8 +400,7 @@ def _peel_jac(p, ip, y, jac, kl, off, roller):
         if roller:
             a = y[off + nv * i + 2]
             w = y[off + nv * i + 3]
-            s = math.sin(a)
-            c = math.cos(a)
+            s, c = _sincos(a)
             L = math.sqrt(ll * ll + R * R - 2.0 * ll * R * c)
             g = ll / L
             Q = c - R * ll * s * s / (L * L)
@@ -406,8 +429,7 @@ def _peel_jac(p, ip, y, jac, kl, off, roller):
         Xp = y[off + nv * iq]
         lapX = Xp - 2.0 * X + Xm
         gX = 0.5 * (Xp - Xm)
-        ph = phi(v)
-        dph = dphi(v)
+        ph, dph = phi_dphi(v)
         s = ss[i]
         g = gg[i]
         gs = g * s
