@@ -308,16 +308,15 @@ def main(argv=None) -> int:
     ax[1].semilogx(x2, [abs(r["diff"]["d_mean"]) for r in ok2], "^-", label="|rel d mean R_AE|")
     ax[1].semilogx(x2, [abs(r["diff"]["d_lle"]) for r in ok2], "v-", label="|d LLE|")
     for val, c in (
-        (nd["ks"], "C0"),
-        (abs(nd["d_alpha1"]), "C1"),
-        (abs(nd["d_mean"]), "C2"),
-        (abs(nd["d_lle"]), "C3"),
+        (hd["ks"], "C0"),
+        (abs(hd["d_alpha1"]), "C1"),
+        (abs(hd["d_mean"]), "C2"),
     ):
         if math.isfinite(val):
             ax[1].axhline(val, color=c, lw=0.8, ls="--")
     ax[1].invert_xaxis()
     ax[1].set_xlabel("rtol")
-    ax[1].set_title("statistics vs reference (dashed: seed-to-seed noise)")
+    ax[1].set_title("statistics vs reference (dashed: halves of the reference)")
     ax[1].legend(fontsize=8)
     for rt, (tt, dv, _dr) in sorted(pw.items(), reverse=True):
         ax[2].semilogy(tt, np.maximum(dv, 1e-16), lw=0.8, label=f"rtol {rt:.0e}")
@@ -413,7 +412,8 @@ max_sites |v - v_ref| and of |R_AE - R_AE_ref| / max(R_AE_ref).
 ![accuracy-cost](accuracy-cost.png)
 
 Left: work against tolerance. Middle: statistics against the reference, with the
-seed-to-seed noise dashed. Right: pointwise error from a common state.
+noise (difference between the halves of the reference run) dashed.
+Right: pointwise error from a common state.
 
 ## Recommended default tolerance
 
