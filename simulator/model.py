@@ -58,6 +58,11 @@ PHI_MIN = float(peel_force(V_MIN)) / F_MAX
 #: are evaluated at ``max(v, V_TINY)``; physical states have v^s > ~1e-5 (model.md: ~5e-4).
 V_TINY = 1e-10
 
+#: LLVM fast-math flags of the hot jitted functions (phi, the peel RHS and its Jacobian): FMA
+#: contraction and reciprocal multiplication change results by rounding only (measured: RHS
+#: ~12 % faster). Never "nnan"/"ninf"/"fast": the error test relies on NaN and inf.
+SAFE_FASTMATH = {"contract", "arcp"}
+
 _C1 = _A1 * V_MAX**_P1 / F_MAX
 _C2 = _A2 * V_MAX**_P2 / F_MAX
 _C3 = _A3 / F_MAX
@@ -97,7 +102,7 @@ def _phi_dphi_raw(v):
     return t1 + t2 + t3 - t4 - _C0, (_P1 * t1 + _P2 * t2 - _P4 * t4) / v + _S3 * t3
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=SAFE_FASTMATH)
 def phi(v):
     """Scaled peel force phi(v^s) = f(v^s v_max) / f_max (paper, after eq. (ScDiss)).
 
@@ -119,7 +124,7 @@ def dphi(v):
     return _dphi_raw(V_TINY)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=SAFE_FASTMATH)
 def phi_dphi(v):
     """``(phi(v), dphi(v))`` sharing one log, two exp and one sqrt (for the Jacobian); the same
     continuation below ``V_TINY`` as :func:`phi` and :func:`dphi`."""

@@ -27,7 +27,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .model import V_TINY, dphi, phi, phi_dphi
+from .model import SAFE_FASTMATH, V_TINY, dphi, phi, phi_dphi
 
 # Kinds of system.
 KIND_LORENZ = 0
@@ -88,7 +88,7 @@ def _site_kin(p, y, j, nv, roller):
     return (V - v) * vc, 0.0, 1.0, 1.0, 1.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=SAFE_FASTMATH)
 def _peel_rhs(p, ip, y, out, roller):
     # One pass over the sites with the neighbours' kinematics rolled along (each site's sin,
     # cos, sqrt computed once; no work arrays: allocation costs ~10 % of a call at N = 50).
@@ -363,7 +363,7 @@ def _acc(jac, kl, row, col, val):
     jac[row, col - row + kl] += val
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=SAFE_FASTMATH)
 def _peel_jac(p, ip, y, jac, kl, off, roller):
     """Analytic Jacobian of :func:`_peel_rhs` (the same guards, their derivatives where the
     guard is active are those of the guarded expression) added into ``jac`` at state offset
