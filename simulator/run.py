@@ -281,6 +281,13 @@ def simulate(
         y, t_start = _load_resume(resume_from)
         if y.size != n_state:
             raise SceneError(f"resume state has {y.size} values, the scene needs {n_state}")
+        bad = np.flatnonzero(~np.isfinite(y))
+        if bad.size:
+            i = int(bad[0])
+            raise SceneError(
+                f"resume state: {_where(i, nv, n_state)} is {y[i]!r} "
+                f"({bad.size} non-finite values): cannot resume from it"
+            )
         grid_t0, k0 = t_start, 1
         transient = 0.0
     else:

@@ -445,20 +445,11 @@ sys.exit(1)
 """
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "hangs: simulator/run.py simulate(resume_from=...) does not check that the resumed "
-        "state is finite, and simulator/integrators/rodas.py advance() with h = 0 (automatic "
-        "first step, used after a resume) computes h = 0.01 d0/d1 = NaN from the NaN state; "
-        "'h < hmin' is never true for NaN, so the reject loop (h *= 0.25) never ends: no "
-        "IntegrationError, the process spins forever"
-    ),
-)
 def test_resume_from_a_nan_state_is_a_clear_error(tmp_path):
     """A NaN in the state (a resumed state file with one corrupted value, v of site 2) must
     not run on silently nor hang: a SceneError, or an IntegrationError naming site 2. Run in
-    a subprocess with a timeout (the present behaviour is an endless loop in jitted code)."""
+    a subprocess with a timeout (this once was an endless loop in jitted code: a NaN state gave
+    a NaN first step size, which no ``h < hmin`` test catches)."""
     import os
     import subprocess
     import sys

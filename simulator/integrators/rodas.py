@@ -265,9 +265,9 @@ def advance(
                 t = t_stop
                 h = hsave
                 break
-        if h < hmin:
+        if not h >= hmin:  # also catches a NaN step size (a NaN state gives d0/d1 = NaN)
             _put(info, t, hsave, k_next)
-            return UNDERFLOW, t, h, k_next
+            return NONFINITE if h != h else UNDERFLOW, t, h, k_next
         if need_jac:
             stats[S_NFEV] += jacobian(kind, p, ip, y, f0, kl, ku, jac, ytmp, ftmp, fd_floor)
             stats[S_NJEV] += 1
@@ -342,7 +342,7 @@ def advance(
             stats[S_REJECTED] += 1
             h *= 0.25
             info[0] = worst
-            if h < hmin:
+            if not h >= hmin:
                 _put(info, t, h, k_next)
                 return NONFINITE, t, h, k_next
             continue
