@@ -232,17 +232,6 @@ def test_accepted_trajectory_keeps_v_positive_on_the_paper_case():
     assert res.v_field.min() < 0.05
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "simulator/integrators/rodas.py advance() accepts steps into v < 0: with "
-        "initial.v = 1e-8 (X0 = phi(1e-8) = 0.27 +- 0.05, so some sites have "
-        "X - k lap X < phi(0+) = 0.235 and dv/dt < 0 at v = 0+) the accepted v is < 0 from "
-        "t = 0.01 and -0.5 by t ~ 3; the error test passes because model.phi's tangent "
-        "continuation below V_TINY is smooth, so the run continues on unphysical equations "
-        "with no IntegrationError or warning (scene.validate_scene accepts the scene)"
-    ),
-)
 def test_stuck_start_at_tiny_v_never_accepts_v_negative():
     """A stuck start at v = 1e-8 (allowed by the scene validation: 0 < v < 1). For
     X < phi(0+) the exact dynamics drive v to 0 in finite time, where the model (phi with

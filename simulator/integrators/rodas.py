@@ -31,7 +31,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..terms import jacobian, observe, rhs
+from ..terms import KIND_PEEL, KIND_PEEL_FIXED_ROLLER, jacobian, observe, rhs
 from .banded import band_lu, band_solve
 from .condensed import cond_factor, cond_solve
 
@@ -140,6 +140,22 @@ def _record(
         row = k // decim - field_base
         for j in range(nstate):
             out_field[row, j] = yi[j]
+
+
+@njit(cache=True, error_model="numpy")
+def _first_nonpositive_v(kind, y):  # pragma: no cover - compiled
+    """Index of the first peel velocity ``v <= 0`` (or NaN) in ``y``, -1 if none (and for
+    problems other than the peel model). Site-major layout; a paired LLE state repeats it."""
+    if kind == KIND_PEEL:
+        nv = 4
+    elif kind == KIND_PEEL_FIXED_ROLLER:
+        nv = 2
+    else:
+        return -1
+    for i in range(1, y.shape[0], nv):
+        if not y[i] > 0.0:
+            return i
+    return -1
 
 
 @njit(cache=True, error_model="numpy")
@@ -347,6 +363,18 @@ def advance(
                 return NONFINITE, t, h, k_next
             continue
         if err <= 1.0:
+            bad_v = _first_nonpositive_v(kind, ynew)
+            if bad_v >= 0:
+                # outside the model's domain (phi has fractional powers of v): reject, so a
+                # trajectory never continues on the guarded extension below v = 0
+                stats[S_REJECTED] += 1
+                rejected_last = True
+                info[0] = bad_v
+                h *= 0.5
+                if not h >= hmin:
+                    _put(info, t, h, k_next)
+                    return UNDERFLOW, t, h, k_next
+                continue
             rhs(kind, p, ip, ynew, f1)
             stats[S_NFEV] += 1
             t_new = t_stop if last else t + h
