@@ -105,8 +105,8 @@ class Run:
     duration: float = 2000.0
     transient: float = 500.0
     dt: float = 0.05
-    rtol: float = 1e-6
-    atol: float = 1e-8
+    rtol: float = 1e-7
+    atol: float = 1e-9
     seed: int = 0
 
 
