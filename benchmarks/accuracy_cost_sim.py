@@ -168,6 +168,7 @@ def main(argv=None) -> int:
         transient, duration, lle_duration, horizon = 500.0, 1500.0, 300.0, 200.0
         stem = "accuracy-cost"
         out_dir = args.out_dir or DOCS
+    os.makedirs(out_dir, exist_ok=True)
     # warm the numba cache (compilation is not the integrator's cost)
     simulate(scene_at(args.scene, 1e-4, 0, 1.0), duration=1.0)
     rows = []
@@ -378,8 +379,9 @@ separate exponentially and are uncorrelated after a few Lyapunov times: pointwis
 recorded run of {duration:g} units measures the chaos, not the integrator. What a user takes away
 (the event-size distribution, the exponents, the mean R_AE, the LLE) are statistics of the
 attractor, and those are what is compared below. The table after it shows the point: from one
-common state, the pointwise difference from the reference grows by orders of magnitude within
-{horizon:g} time units at every tolerance, until it is as large as the signal.
+common state, the pointwise difference from the reference grows by one to three orders of
+magnitude within {horizon:g} time units at every tolerance (at rtol 1e-3 to 1e-5 it becomes as
+large as v itself).
 
 ## Table: cost and the statistics a user takes away
 
@@ -429,8 +431,8 @@ Right: pointwise error from a common state.
             f"{cref['wall']:.1f} s and {cref['steps']} steps at the reference {ref_rtol:.0e}"
             ". Looser tolerances are not much cheaper (the step size is limited by the "
             "stiff, fast slips, and rejected steps grow) while tighter ones buy nothing a "
-            "user can see: their differences from the reference are of the size of the "
-            "difference between two seeds.\n"
+            "user can see: their differences from the reference are well inside the "
+            "halves' sampling noise.\n"
         )
     else:
         md += (
