@@ -143,6 +143,50 @@ def _record(
 
 
 @njit(cache=True, error_model="numpy")
+def _record_due(
+    kind,
+    p,
+    ip,
+    y,
+    t,
+    grid_t0,
+    grid_dt,
+    k_next,
+    k_end,
+    k_base,
+    out_obs,
+    site_cols,
+    out_site,
+    decim,
+    field_base,
+    out_field,
+    nstate,
+):  # pragma: no cover - compiled
+    """Record the grid samples due at or before ``t`` from the state ``y`` at ``t``; returns
+    the index of the next sample."""
+    while k_next < k_end:
+        if grid_t0 + k_next * grid_dt > t:
+            break
+        _record(
+            kind,
+            p,
+            ip,
+            y,
+            k_next,
+            k_base,
+            out_obs,
+            site_cols,
+            out_site,
+            decim,
+            field_base,
+            out_field,
+            nstate,
+        )
+        k_next += 1
+    return k_next
+
+
+@njit(cache=True, error_model="numpy")
 def _first_nonpositive_v(kind, y):  # pragma: no cover - compiled
     """Index of the first peel velocity ``v <= 0`` (or NaN) in ``y``, -1 if none (and for
     problems other than the peel model). Site-major layout; a paired LLE state repeats it."""
@@ -228,26 +272,25 @@ def advance(
     zc = np.zeros(mc)
     cxa = np.zeros((nsite * ncopy if condense else 1, 2))
     # samples at the current time
-    while k_next < k_end:
-        tk = grid_t0 + k_next * grid_dt
-        if tk > t:
-            break
-        _record(
-            kind,
-            p,
-            ip,
-            y,
-            k_next,
-            k_base,
-            out_obs,
-            site_cols,
-            out_site,
-            decim,
-            field_base,
-            out_field,
-            nstate,
-        )
-        k_next += 1
+    k_next = _record_due(
+        kind,
+        p,
+        ip,
+        y,
+        t,
+        grid_t0,
+        grid_dt,
+        k_next,
+        k_end,
+        k_base,
+        out_obs,
+        site_cols,
+        out_site,
+        decim,
+        field_base,
+        out_field,
+        nstate,
+    )
     if h <= 0.0:
         d0 = 0.0
         d1 = 0.0
@@ -455,25 +498,24 @@ def advance(
                 fac = 0.2
             h = h * fac
     # samples exactly at t_stop after a rounding-size remainder
-    while k_next < k_end:
-        tk = grid_t0 + k_next * grid_dt
-        if tk > t:
-            break
-        _record(
-            kind,
-            p,
-            ip,
-            y,
-            k_next,
-            k_base,
-            out_obs,
-            site_cols,
-            out_site,
-            decim,
-            field_base,
-            out_field,
-            nstate,
-        )
-        k_next += 1
+    k_next = _record_due(
+        kind,
+        p,
+        ip,
+        y,
+        t,
+        grid_t0,
+        grid_dt,
+        k_next,
+        k_end,
+        k_base,
+        out_obs,
+        site_cols,
+        out_site,
+        decim,
+        field_base,
+        out_field,
+        nstate,
+    )
     _put(info, t, h, k_next)
     return OK, t, h, k_next
