@@ -53,3 +53,50 @@ lle_interval = 0.5
     sc.outputs.lle = False
     plain = simulate(sc)
     np.testing.assert_allclose(r.R_AE, plain.R_AE, rtol=1e-3, atol=1e-12)
+
+
+def _lorenz_origin(rho: float):
+    """Lorenz (10, rho, 8/3) started at its fixed point 0: the neighbour follows the linear flow
+    exactly (up to O(d0^2)), whose growth rate along the leading eigenvector is known."""
+    sigma, beta = 10.0, 8 / 3
+    a = np.array([[-sigma, sigma, 0.0], [rho, -1.0, 0.0], [0.0, 0.0, -beta]])
+    w, vecs = np.linalg.eig(a)
+    i = int(np.argmax(w.real))
+    ip = np.zeros(terms.N_IP, dtype=np.int64)
+    prob = Problem(
+        terms.KIND_LORENZ,
+        np.array([sigma, rho, beta]),
+        ip,
+        np.zeros(3),
+        rtol=1e-11,
+        atol=1e-22,
+        kl=2,
+        ku=2,
+    )
+    return prob, float(w[i].real), vecs[:, i].real
+
+
+def test_lle_divides_by_the_time_each_interval_spans():
+    """From t0 on sample k_start, the first interval (to sample k_start + every - 1) is one dt
+    short of every * dt; the estimate must use the time it really spanned. (Before the fix it
+    divided by every * dt: (K - 1/2) / K of the rate, 2.5 % low here.)"""
+    prob, lam, vec = _lorenz_origin(28.0)  # lam = 11.8277...
+    r = lle_run(
+        prob, grid_t0=0.0, dt=0.05, k_start=0, k_stop=41, renorm_every=2, d0=1e-10, direction=vec
+    )
+    assert r.history.size == 20
+    assert r.lle == pytest.approx(lam, rel=1e-5)
+    assert np.allclose(r.history, lam, rtol=1e-5)
+
+
+def test_lle_discard_leaves_out_the_alignment():
+    """A random start direction first loses its components along the slower directions: with
+    the first renormalisations discarded the estimate is the leading rate, without them it is
+    biased by the log of the initial projection."""
+    prob, lam, _ = _lorenz_origin(28.0)
+    kw = dict(grid_t0=0.0, dt=0.05, k_start=0, k_stop=41, renorm_every=2, d0=1e-10, seed=3)
+    kept = lle_run(prob, **kw)
+    cut = lle_run(prob, discard=10, **kw)
+    assert cut.history.size == kept.history.size - 10
+    assert cut.lle == pytest.approx(lam, rel=1e-4)
+    assert abs(kept.lle - lam) > 10 * abs(cut.lle - lam)
