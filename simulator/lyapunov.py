@@ -34,14 +34,17 @@ class LyapunovRun:
     """Samples of the reference trajectory plus the exponent and its convergence history.
 
     ``history[k]`` is the estimate after ``k + 1`` renormalisations (counted after the
-    discarded ones): the sum of their logs over the time they spanned; ``interval`` is the
-    nominal ``Delta t``; ``solution.y`` the final reference state.
+    discarded ones): the sum of their logs over the time they spanned; ``logs[k]`` and
+    ``spans[k]`` are ``log(d_k / d0)`` and that time; ``interval`` is the nominal
+    ``Delta t``; ``solution.y`` the final reference state.
     """
 
     solution: SampledSolution
     lle: float
     history: np.ndarray
     interval: float
+    logs: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    spans: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
 
     def to_dict(self) -> dict:
         return {"lle": self.lle, "interval": self.interval, "n_renorm": int(self.history.size)}
@@ -126,7 +129,14 @@ def lle_run(
         hist = np.cumsum(logs) / np.cumsum(spans) if logs else np.zeros(0)
         lle = float(hist[-1]) if hist.size else float("nan")
         sol = _concat(parts, n, status, stats) if parts else None
-        return LyapunovRun(solution=sol, lle=lle, history=hist, interval=interval)
+        return LyapunovRun(
+            solution=sol,
+            lle=lle,
+            history=hist,
+            interval=interval,
+            logs=np.asarray(logs, dtype=float),
+            spans=np.asarray(spans, dtype=float),
+        )
 
     while k < k_stop:
         k_end = min(k + renorm_every, k_stop)
@@ -300,6 +310,7 @@ def lle_tangent(
     interval: float = 1.0,
     discard: int = 0,
     seed: int = 0,
+    direction: np.ndarray | None = None,
     rtol: float | None = None,
     atol: float | None = None,
     progress: bool = False,
@@ -328,7 +339,10 @@ def lle_tangent(
         Number of initial intervals left out of the average (the time ``xi`` needs to turn
         from its random start into the most unstable direction).
     seed
-        Picks the random initial direction (standard normal components, unit norm).
+        Picks the random initial direction (standard normal components, unit norm; the
+        same draw as :func:`lle_run`'s for the same seed).
+    direction
+        The initial direction instead of a random one.
     rtol, atol
         LSODA tolerances for both ``y`` and ``xi`` (``xi`` has unit norm after each
         renormalisation); default those of ``problem``.
@@ -381,8 +395,12 @@ def lle_tangent(
         calls[1] += 1
         return tangent_jac_packed(kind, p, ip, z, kl, ku, floor)
 
-    rng = np.random.default_rng(seed)
-    xi = rng.normal(size=n)
+    if direction is None:
+        xi = np.random.default_rng(seed).normal(size=n)
+    else:
+        xi = np.array(direction, dtype=float)
+        if xi.shape != (n,) or not np.all(np.isfinite(xi)) or not np.any(xi):
+            raise ParameterError(f"direction must be {n} finite values, not all zero")
     xi /= np.linalg.norm(xi)
     z = np.empty(2 * n)
     z[0::2] = problem.y0

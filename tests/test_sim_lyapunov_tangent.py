@@ -1,0 +1,75 @@
+"""The second LLE method: the variational equation (lle_tangent), against known values and
+against the two-trajectory method (lle_run)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from aetools.errors import ParameterError
+from simulator import terms
+from simulator.integrators.base import Problem, integrate
+from simulator.lyapunov import lle_run, lle_tangent
+from simulator.run import build_problem
+from simulator.scene import load_scene
+
+
+def _lorenz(y0, rtol=1e-8, atol=1e-8):
+    p = np.array([10.0, 28.0, 8 / 3])
+    ip = np.zeros(terms.N_IP, dtype=np.int64)
+    return Problem(
+        terms.KIND_LORENZ, p, ip, np.asarray(y0, float), rtol=rtol, atol=atol, kl=2, ku=2
+    )
+
+
+def test_tangent_lorenz_largest_exponent():
+    """Lorenz (10, 28, 8/3): lambda_1 = 0.9056 (Sprott); within 5 %."""
+    r = lle_tangent(_lorenz([-8.0, 8.0, 27.0]), duration=600.0, interval=0.5, discard=2)
+    assert r.logs.size == 1198
+    assert r.lle == pytest.approx(0.9056, rel=0.05)
+    assert np.ptp(r.history[-500:]) < 0.03
+
+
+def test_tangent_exact_on_the_linear_flow_at_the_origin():
+    """At the fixed point 0 the tangent equation is d xi/dt = A xi: along A's leading
+    eigenvector the rate is its eigenvalue, whatever the renormalisation interval."""
+    a = np.array([[-10.0, 10.0, 0.0], [28.0, -1.0, 0.0], [0.0, 0.0, -8 / 3]])
+    w, vecs = np.linalg.eig(a)
+    i = int(np.argmax(w.real))
+    prob = _lorenz(np.zeros(3), rtol=1e-10, atol=1e-12)
+    for interval in (0.1, 0.5):
+        r = lle_tangent(prob, duration=2.0, interval=interval, direction=vecs[:, i].real)
+        assert r.lle == pytest.approx(w[i].real, rel=1e-5)
+
+
+def test_tangent_agrees_with_two_trajectories_on_k0():
+    """k0 case 2(i), 20 time units after a 100-unit transient, the same start direction: the
+    per-interval logs of the linearised flow (tangent, LSODA) and of a neighbour at 1e-7
+    (Rodas5P, paired) agree (measured: within 3e-4, single logs range from -2.3 to 4.6), and
+    so does their sum over the run (2.0709 both)."""
+    scene = load_scene("k0_case2i")
+    prob, _ = build_problem(scene)
+    sol = integrate(prob, grid_t0=0.0, dt=1.0, k_start=0, k_stop=101)
+    prob = dataclasses.replace(prob, y0=sol.y.copy(), t0=sol.t)
+    tan = lle_tangent(prob, duration=20.0, interval=1.0, seed=4)
+    two = lle_run(
+        prob, grid_t0=prob.t0, dt=0.05, k_start=1, k_stop=401, renorm_every=20, d0=1e-7, seed=4
+    )
+    assert tan.logs.size == two.logs.size == 20
+    np.testing.assert_allclose(two.spans, 1.0, rtol=1e-9)
+    assert np.ptp(tan.logs) > 2.0  # the logs vary: the agreement below is not trivial
+    assert np.max(np.abs(tan.logs - two.logs)) < 3e-3
+    assert tan.logs.sum() == pytest.approx(two.logs.sum(), abs=3e-3)
+    assert tan.min_v > 0
+
+
+def test_tangent_refuses_bad_arguments():
+    prob = _lorenz([1.0, 1.0, 1.0])
+    with pytest.raises(ParameterError, match="interval"):
+        lle_tangent(prob, duration=1.0, interval=2.0)
+    with pytest.raises(ParameterError, match="discard"):
+        lle_tangent(prob, duration=1.0, interval=0.5, discard=2)
+    with pytest.raises(ParameterError, match="direction"):
+        lle_tangent(prob, duration=1.0, direction=np.zeros(3))
