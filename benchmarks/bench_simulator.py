@@ -1,13 +1,23 @@
 """Benchmark: the jitted Rodas5P simulator against scipy's LSODA on the same numba RHS.
 
 Run:  python benchmarks/bench_simulator.py [--quick] [--repeat R] [--only-effects]
+      [--no-wp] [--no-step]
+      (--quick: a ~1-2 min smoke run; the full run takes ~10 min on the shared machine)
 
 1. Visco-elastic case 1(i), T time units after a common transient (T = 2000; 50 with
    --quick): ours vs ``solve_ivp(method="LSODA", lband=7, uband=7)`` with the same numba
    right-hand side and the same rtol/atol, in the same run. Prints wall-time medians, the
    ratio, and the statistics of both R_AE signals (mean, and a two-sample KS test of the
    event sizes, events by max-to-min drops).
-2. Cost per time unit of the k0 scene and of the VE scene with each effect switched off.
+2. Work-precision against LSODA, Radau and BDF over short windows where trajectories are
+   still comparable (:mod:`bench_simulator_wp`): error and time at the same rtol, and the
+   speed ratio at equal accuracy.
+3. The cost of one Rodas5P step piece by piece, LSODA's cost per RHS call split into the RHS
+   and scipy's overhead, and the bound on the ratio if ours cost only its RHS calls
+   (:mod:`bench_simulator_step`).
+4. Cost per time unit of the k0 scene and of the VE scene with each effect switched off.
+
+Written up in docs/simulator-benchmark.md.
 """
 
 from __future__ import annotations
@@ -19,11 +29,19 @@ import statistics
 import sys
 import time
 
-import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.stats import ks_2samp
+# before numpy loads OpenBLAS: its threads thrash on the shared 2-core machine (scipy's Radau
+# and BDF factor dense matrices; measured 30 ms instead of 1 ms per 200x200 LU)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+from scipy.integrate import solve_ivp  # noqa: E402
+from scipy.stats import ks_2samp  # noqa: E402
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+sys.path.insert(0, os.path.dirname(__file__))
+
+from bench_simulator_step import step_breakdown  # noqa: E402
+from bench_simulator_wp import work_precision  # noqa: E402
 
 from aetools.events import extract_events  # noqa: E402
 from simulator import terms  # noqa: E402
@@ -177,11 +195,24 @@ def main() -> None:
         action="store_true",
         help="skip the LSODA comparison (effect-cost table only)",
     )
+    ap.add_argument("--no-wp", action="store_true", help="skip the work-precision tables")
+    ap.add_argument("--no-step", action="store_true", help="skip the per-step breakdown")
     args = ap.parse_args()
+    w = time.perf_counter()
     print(f"load average: {os.getloadavg()}  (2 cores shared: compare ratios, not seconds)")
     if not args.only_effects:
         compare(50.0 if args.quick else 2000.0, args.repeat or (3 if args.quick else 1))
+        if not args.no_wp:
+            work_precision(
+                horizon=5.0,
+                n_windows=1 if args.quick else 3,
+                repeat=3,
+                implicit={"Radau": 1e-5, "BDF": 1e-7} if args.quick else None,
+            )
+        if not args.no_step:
+            step_breakdown(T=5.0 if args.quick else 20.0, repeat=3 if args.quick else 5)
     effect_costs(20.0 if args.quick else 200.0, 20.0 if args.quick else 60.0)
+    print(f"\nload average at the end: {os.getloadavg()}; {time.perf_counter() - w:.0f} s in all")
 
 
 if __name__ == "__main__":
