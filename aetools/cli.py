@@ -118,6 +118,14 @@ def main(verbose: int) -> None:
 @click.option("--no-classify", is_flag=True, help="Skip the AE type classification.")
 @click.option("--n-boot", type=int, default=200, show_default=True, help="Bootstrap resamples.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of every random choice.")
+@click.option(
+    "--max-fit-events",
+    type=click.IntRange(min=0),
+    default=100_000,
+    show_default=True,
+    help="Fit the exponents on a seeded uniform subsample of at most N events (0 = all); "
+    "distributions and <T>_c use every event.",
+)
 @click.option("--quiet", "-q", is_flag=True, help="Print no summary.")
 @handle_errors
 def analyze(
@@ -139,6 +147,7 @@ def analyze(
     no_classify: bool,
     n_boot: int,
     seed: int,
+    max_fit_events: int,
     quiet: bool,
 ) -> None:
     """Analyse a recorded or simulated signal FILE (CSV, WAV, NPY, or the simulator's NPZ)."""
@@ -165,6 +174,7 @@ def analyze(
         classify=not no_classify,
         n_boot=n_boot,
         seed=seed,
+        max_fit_events=max_fit_events,
         progress=sys.stderr.isatty(),
     )
     if not quiet:

@@ -33,6 +33,10 @@ DEFAULT_CLASSIFY_MAX_SAMPLES = 2_000_000
 #: Fewest events for which power-law fits are attempted.
 MIN_EVENTS_FOR_FITS = 50
 
+#: The exponents are fitted on a seeded uniform subsample of at most this many events (the
+#: distributions and <T>_c use all events); 0 fits all. See ``fit_event_exponents(max_events)``.
+DEFAULT_MAX_FIT_EVENTS = 100_000
+
 
 def _stage_exponents(result: AnalysisResult, opts: dict[str, Any]) -> None:
     if result.n_events < MIN_EVENTS_FOR_FITS:
@@ -51,7 +55,10 @@ def _stage_exponents(result: AnalysisResult, opts: dict[str, Any]) -> None:
         n_boot=opts["n_boot"],
         progress=opts["progress"],
         time_label=result.signal.time_label,
+        max_events=opts["max_fit_events"],
     )
+    for step, seconds in result.exponents.timings.items():
+        result.timings[f"exponents.{step}"] = seconds
 
 
 def _leading_float(signal: Signal, max_samples: int) -> np.ndarray:
@@ -112,6 +119,7 @@ def analyze(
     n_boot: int = 200,
     lle_max_samples: int = DEFAULT_LLE_MAX_SAMPLES,
     classify_max_samples: int = DEFAULT_CLASSIFY_MAX_SAMPLES,
+    max_fit_events: int = DEFAULT_MAX_FIT_EVENTS,
     progress: bool = False,
 ) -> AnalysisResult:
     """Analyse a recorded or simulated AE signal, as ``aetools analyze`` does.
@@ -138,6 +146,12 @@ def analyze(
         Bootstrap resamples for confidence intervals of the exponents.
     lle_max_samples, classify_max_samples
         The Lyapunov and classification stages use at most this many leading samples.
+    max_fit_events
+        The exponents (fits, x, scaling relations) are computed on a seeded uniform subsample
+        of at most this many events; 0 fits all. The distributions and <T>_c always use every
+        event. The fit cost grows linearly with the events fitted (~10 s at 1e5 with
+        ``n_boot = 200``); the summary and JSON (``exponents.fitted_events``) state the
+        subsample's size.
     progress
         Show progress bars for long stages.
 
@@ -152,6 +166,8 @@ def analyze(
         raise ParameterError(f"min_drop must be a finite number >= 0, got {min_drop}")
     if bins_per_decade < 1:
         raise ParameterError(f"bins_per_decade must be >= 1, got {bins_per_decade}")
+    if max_fit_events < 0:
+        raise ParameterError(f"max_fit_events must be >= 0 (0 = all), got {max_fit_events}")
     timings: dict[str, float] = {}
     t = time.perf_counter()
     if isinstance(source, Signal):
@@ -198,6 +214,7 @@ def analyze(
         "n_boot": int(n_boot),
         "lle_max_samples": int(lle_max_samples),
         "classify_max_samples": int(classify_max_samples),
+        "max_fit_events": int(max_fit_events),
         "fits": bool(fits),
         "lyapunov": bool(lyapunov),
         "classify": bool(classify),

@@ -118,3 +118,32 @@ def test_plot_npz_without_rae_is_one_line_error(tmp_path):
     np.savez(p, a=np.arange(3))
     r = run("plot", p)
     assert r.exit_code == 2 and "not a simulator NPZ" in r.stderr
+
+
+def test_max_fit_events_option(csv_file, tmp_path):
+    from aetools.fits.report import DEFAULT_MAX_FIT_EVENTS
+    from aetools.pipeline import DEFAULT_MAX_FIT_EVENTS as PIPELINE_DEFAULT
+
+    assert DEFAULT_MAX_FIT_EVENTS == PIPELINE_DEFAULT
+    help_text = run("analyze", "--help").stdout
+    assert "--max-fit-events" in help_text and f"{PIPELINE_DEFAULT}" in help_text.replace(",", "")
+    out = tmp_path / "r.json"
+    r = run(
+        "analyze",
+        csv_file,
+        "--json",
+        out,
+        "--n-boot",
+        20,
+        "--max-fit-events",
+        300,
+        "--no-lle",
+        "--no-classify",
+    )
+    assert r.exit_code == 0, r.stderr
+    d = json.loads(out.read_text())
+    fe = d["exponents"]["fitted_events"]
+    assert fe["n_events_fitted"] == min(300, fe["n_events_usable"]) and fe["subsampled"]
+    assert "subsample of 300 of" in r.stdout
+    bad = run("analyze", csv_file, "--max-fit-events", -3)
+    assert bad.exit_code == 2

@@ -89,3 +89,42 @@ def test_too_few_events_skips_fits_with_reason():
     res = aetools.analyze(x, lyapunov=False, classify=False)
     assert res.exponents is None
     assert "events" in res.skipped["exponents"]
+
+
+def test_max_fit_events_fits_a_seeded_subsample_and_says_so():
+    """Distributions use every event; the fits use a uniform subsample of the stated size."""
+    rng = np.random.default_rng(5)
+    heights = np.round(rng.pareto(1.2, 600) + 1.0, 3)
+    fall = rng.integers(1, 60, 600)
+    x = sawtooth(heights, fall)
+    kw = dict(fs=100.0, n_boot=20, lyapunov=False, classify=False)
+    res = aetools.analyze(x, max_fit_events=200, **kw)
+    rep = res.exponents
+    assert res.size_distribution.counts.sum() == 600  # all events
+    assert rep.n_events_usable == 600 and rep.n_events_fitted == 200 and rep.subsampled
+    assert rep.size.n_events == 200 and rep.duration.n_events == 200
+    d = res.to_dict()
+    assert d["schema_version"] == SCHEMA_VERSION == "1.1"
+    fe = d["exponents"]["fitted_events"]
+    assert fe["subsampled"] and fe["n_events_fitted"] == 200 and fe["n_events_usable"] == 600
+    assert d["options"]["max_fit_events"] == 200
+    assert any("subsample of 200 of 600 events" in ln for ln in rep.summary_lines())
+    assert "exponents.bootstrap_and_x" in d["timings_s"]
+    # the subsample is seeded: same seed, same fit; and the fitted sizes are the catalogue's
+    again = aetools.analyze(x, max_fit_events=200, **kw).exponents
+    assert again.size.single.alpha == rep.size.single.alpha
+    full = aetools.analyze(x, max_fit_events=0, **kw).exponents
+    assert not full.subsampled and full.n_events_fitted == 600
+    assert full.to_dict()["fitted_events"]["subsampled"] is False
+    # a subsample of a power law estimates the same exponent within its larger error
+    assert abs(rep.size.single.alpha - full.size.single.alpha) < 4 * rep.size.single.stderr
+    with pytest.raises(ParameterError):
+        aetools.analyze(x, max_fit_events=-1, **kw)
+
+
+def test_fit_event_exponents_rejects_tiny_cap():
+    from aetools.fits import fit_event_exponents
+
+    s = np.arange(1.0, 301.0)
+    with pytest.raises(ParameterError):
+        fit_event_exponents(s, np.ones(300), max_events=5)

@@ -133,3 +133,23 @@ def test_report_outputs(two_stage_report):
         ratio = model / dens[inside]
         assert np.all(np.abs(np.log(ratio)) < 0.3), ratio
         assert np.all(q.model_density(np.array([q.xmin / 10, q.xmax * 10])) == 0.0)
+
+
+def test_report_names_interval_methods(two_stage_report):
+    """The reported two-stage intervals are profile-likelihood intervals, the bootstrap ones are
+    reported beside them, and the JSON says which is which."""
+    r = two_stage_report
+    d = r.to_dict()
+    for q, dq in ((r.size, d["size"]), (r.duration, d["duration"])):
+        assert dq["ci_method"]["stage1"].startswith("profile likelihood")
+        assert dq["ci_method"]["single"].startswith("bootstrap percentile")
+        lo, hi = dq["ci"]["stage1"]
+        prof = dq["ci_profile"]["stage1"]
+        assert (lo, hi) == pytest.approx((prof["low"], prof["high"]))
+        assert lo < q.broken.alpha1 < hi
+        b = dq["ci_bootstrap"]["stage1"]
+        assert b[0] < q.broken.alpha1 < b[1]
+        assert dq["bootstrap"]["n_no_crossover"] == 0 and dq["bootstrap"]["min_stage"] == 20
+    lines = r.summary_lines()
+    assert any("95% CI (profile likelihood" in ln for ln in lines)
+    assert any("bootstrap percentile 95% CI" in ln for ln in lines)

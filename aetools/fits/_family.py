@@ -80,8 +80,18 @@ def continuous_moments(a, lo, hi):
 def discrete_moments(a, lo, hi):
     """``(log Z, E[log k], Var[log k])`` of ``k**-a`` on the integers ``lo..hi``.
 
-    Direct sum over the first ``_M0`` integers, Euler-Maclaurin for the rest.
+    Direct sum over the first ``_M0`` integers, Euler-Maclaurin for the rest. Evaluated by the
+    jitted kernel of :mod:`aetools.fits._discrete_nb` (the same formulas element by element;
+    :func:`discrete_moments_numpy` is the vectorised reference).
     """
+    from aetools.fits._discrete_nb import discrete_moments_jit
+
+    a = np.clip(np.asarray(a, dtype=float), -A_LIMIT, A_LIMIT)
+    return discrete_moments_jit(a, np.asarray(lo, dtype=float), np.asarray(hi, dtype=float))
+
+
+def discrete_moments_numpy(a, lo, hi):
+    """Vectorised numpy version of :func:`discrete_moments` (the reference of its kernel)."""
     a = np.clip(np.asarray(a, dtype=float), -A_LIMIT, A_LIMIT)
     lo = np.asarray(lo, dtype=float)
     hi = np.asarray(hi, dtype=float)

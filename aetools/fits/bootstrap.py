@@ -114,3 +114,63 @@ def bootstrap_single(
     ci = percentile_ci(reps, level)
     fit.ci_low, fit.ci_high = ci
     return ci, reps
+
+
+def broken_replicates(
+    y_sorted: np.ndarray, W: np.ndarray, fit, *, min_stage: int = 20, a0: float | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(alpha1, alpha2, xbreak)`` of each weighted replicate (rows of ``W``) of a broken fit.
+
+    The estimator is re-applied to every replicate as it was applied to the data: the crossover
+    is searched over the fit's whole profile grid (``fit.profile_x``, then refined locally), and
+    only at crossovers that leave at least ``min_stage`` (weighted) events on each side. Rows
+    without such a crossover give NaN. ``y_sorted`` is the sorted ``log x`` of the data in the
+    fit's range (the columns of ``W``).
+    """
+    from aetools.fits.broken import broken_fit_weighted
+
+    a1, a2, xb, _ = broken_fit_weighted(
+        y_sorted,
+        W,
+        np.log(fit.profile_x),
+        fit.xmin,
+        fit.xmax,
+        fit.discrete,
+        a0=fit.alpha1 if a0 is None else a0,
+        min_stage=min_stage,
+    )
+    return a1, a2, xb
+
+
+def bootstrap_broken(
+    x: np.ndarray,
+    fit,
+    *,
+    n_boot: int = 200,
+    seed: int = 0,
+    min_stage: int = 20,
+    level: float = 0.95,
+) -> dict:
+    """Poisson-bootstrap percentile intervals of a broken power-law fit (range held fixed).
+
+    Returns a dict with ``alpha1``, ``alpha2``, ``xbreak`` (each ``(low, high)``), the
+    ``replicates`` (array (3, n_boot)) and ``n_invalid`` (replicates without an admissible
+    crossover; see :func:`broken_replicates`).
+    """
+    if n_boot < 0:
+        raise ParameterError(f"n_boot must be >= 0, got {n_boot}")
+    xs = np.asarray(x, dtype=float).ravel()
+    xs = np.sort(xs[np.isfinite(xs) & (xs >= fit.xmin) & (xs <= fit.xmax)])
+    ly = np.log(xs)
+    reps = [
+        broken_replicates(ly, W, fit, min_stage=min_stage)
+        for W in poisson_weights(xs.size, n_boot, seed)
+    ]
+    R = np.concatenate([np.vstack(r) for r in reps], axis=1) if reps else np.empty((3, 0))
+    return {
+        "alpha1": percentile_ci(R[0], level),
+        "alpha2": percentile_ci(R[1], level),
+        "xbreak": percentile_ci(R[2], level),
+        "replicates": R,
+        "n_invalid": int(np.count_nonzero(~np.isfinite(R[0]))),
+    }

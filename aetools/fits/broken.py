@@ -54,8 +54,10 @@ class BrokenPowerLawFit:
         Exponents below and above the crossover; ``stderr1``, ``stderr2`` their standard errors
         (inverse 3-parameter Fisher information).
     xbreak
-        Crossover x*; ``xbreak_ci`` its 95% profile-likelihood interval; ``log_xbreak_stderr`` the
-        Fisher standard error of ``log x*``.
+        Crossover x*; ``xbreak_ci`` its 95% profile-likelihood interval (the hull of the set
+        within the chi-square cut; ``xbreak_ci_disjoint`` is True when that set has gaps, i.e.
+        the profile has a second mode); ``log_xbreak_stderr`` the Fisher standard error of
+        ``log x*``.
     xmin, xmax, n, n_below, discrete
         Range, events in range, events below x*, integer support.
     loglik
@@ -80,6 +82,7 @@ class BrokenPowerLawFit:
     profile_x: np.ndarray
     profile_loglik: np.ndarray
     ks: float = float("nan")
+    xbreak_ci_disjoint: bool = False
 
     def alpha_ci(self, level: float = 0.95) -> tuple[tuple[float, float], tuple[float, float]]:
         """Wald intervals ``alpha_i +- z se_i`` of the two exponents."""
@@ -142,13 +145,20 @@ def _profile(ysorted, prefix, lstar, xmin, xmax, discrete, a0=1.0):
     return a1, a2, ll, nb
 
 
-def _newton(t1, t2, n, lstar, xmin, xmax, discrete, a0, max_iter=60):
+def _newton(t1, t2, n, lstar, xmin, xmax, discrete, a0, max_iter=60, *, a2_start=None, fixed=0):
     """Damped Newton ascent of the concave log-likelihood in (alpha1, alpha2), one problem per
-    entry of ``lstar`` (with sufficient statistics ``t1``, ``t2`` and ``n`` events)."""
+    entry of ``lstar`` (with sufficient statistics ``t1``, ``t2`` and ``n`` events).
+
+    ``fixed = 1`` (``2``) holds alpha1 (alpha2) at its start value and maximises over the other
+    exponent only (a one-dimensional Newton iteration on the same moments), for profile
+    likelihoods of one exponent. ``a2_start`` is alpha2's start (default ``a0 + 0.5``)."""
     c = math.log(xmin)
     t1s = t1 - n * c  # shifted sums
     a1 = np.broadcast_to(np.asarray(a0, dtype=float), lstar.shape).copy()
-    a2 = a1 + 0.5
+    if a2_start is None:
+        a2 = a1 + 0.5
+    else:
+        a2 = np.broadcast_to(np.asarray(a2_start, dtype=float), lstar.shape).copy()
 
     lo1, hi1, lo2, hi2 = _pieces(lstar, xmin, xmax, discrete)
 
@@ -167,8 +177,15 @@ def _newton(t1, t2, n, lstar, xmin, xmax, discrete, a0, max_iter=60):
         g2 = n * e2 - t2
         det = c11 * c22 - c12**2
         det = np.where(det > 1e-300, det, 1e-300)
-        d1 = np.where(active, (c22 * g1 - c12 * g2) / (n * det), 0.0)
-        d2 = np.where(active, (c11 * g2 - c12 * g1) / (n * det), 0.0)
+        if fixed == 1:
+            d1 = np.zeros_like(a1)
+            d2 = np.where(active, g2 / (n * np.maximum(c22, 1e-300)), 0.0)
+        elif fixed == 2:
+            d1 = np.where(active, g1 / (n * np.maximum(c11, 1e-300)), 0.0)
+            d2 = np.zeros_like(a2)
+        else:
+            d1 = np.where(active, (c22 * g1 - c12 * g2) / (n * det), 0.0)
+            d2 = np.where(active, (c11 * g2 - c12 * g1) / (n * det), 0.0)
         step = 1.0
         pending = active.copy()
         for _ls in range(20):
@@ -344,6 +361,8 @@ def fit_broken_power_law(
     b1, b2 = float(cand_a1[j]), float(cand_a2[j])
     dev = 2.0 * (best_ll - allll)
     ci = _interval(allg, dev, best_l)
+    if ci[2]:
+        logger.info("profile of x* has a second mode within the 95%% cut: hull reported")
     fisher = n * _fisher(np.array(b1), np.array(b2), np.array(best_l), xmin, xmax, discrete)
     try:
         cov = np.linalg.inv(fisher)
@@ -358,6 +377,7 @@ def fit_broken_power_law(
         stderr2=float(se[1]),
         log_xbreak_stderr=float(se[2]),
         xbreak_ci=(float(math.exp(ci[0])), float(math.exp(ci[1]))),
+        xbreak_ci_disjoint=ci[2],
         xmin=xmin,
         xmax=xmax,
         n=n,
@@ -369,21 +389,22 @@ def fit_broken_power_law(
     )
 
 
-def _interval(g: np.ndarray, dev: np.ndarray, best: float) -> tuple[float, float]:
-    """Edges where the deviance crosses CHI2_95, walking out from the maximum."""
-    k = int(np.searchsorted(g, best))
-    k = min(max(k, 0), g.size - 1)
-    lo = g[0]
-    for i in range(k, 0, -1):
-        if dev[i - 1] > CHI2_95 >= dev[i]:
-            lo = g[i - 1] + (CHI2_95 - dev[i - 1]) * (g[i] - g[i - 1]) / (dev[i] - dev[i - 1])
-            break
-    hi = g[-1]
-    for i in range(k, g.size - 1):
-        if dev[i + 1] > CHI2_95 >= dev[i]:
-            hi = g[i] + (CHI2_95 - dev[i]) * (g[i + 1] - g[i]) / (dev[i + 1] - dev[i])
-            break
-    return float(lo), float(hi)
+def _interval(g: np.ndarray, dev: np.ndarray, best: float) -> tuple[float, float, bool]:
+    """Hull of the grid points whose deviance is at most CHI2_95, its edges interpolated
+    linearly to the crossing; and whether the set has gaps (a second mode of the profile within
+    the cut, e.g. a crossover candidate near xmin). Walking out from the maximum alone would
+    report the maximum's component and silently drop the other mode."""
+    inside = dev <= CHI2_95
+    k = int(np.clip(np.searchsorted(g, best), 0, g.size - 1))
+    inside[k] = True
+    idx = np.flatnonzero(inside)
+    i, j = int(idx[0]), int(idx[-1])
+    lo, hi = g[0], g[-1]
+    if i > 0:
+        lo = g[i - 1] + (CHI2_95 - dev[i - 1]) * (g[i] - g[i - 1]) / (dev[i] - dev[i - 1])
+    if j < g.size - 1:
+        hi = g[j] + (CHI2_95 - dev[j]) * (g[j + 1] - g[j]) / (dev[j + 1] - dev[j])
+    return float(lo), float(hi), bool(idx.size != j - i + 1)
 
 
 def broken_cdf(x, alpha1, alpha2, xbreak, xmin, xmax, discrete=False):
@@ -613,6 +634,7 @@ def broken_fit_weighted(
     xmax: float,
     discrete: bool,
     a0: float = 1.0,
+    min_stage: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Broken-law MLE for many weightings of one sorted sample (Poisson bootstrap).
 
@@ -630,6 +652,12 @@ def broken_fit_weighted(
         Range and support, as in :func:`fit_broken_power_law`.
     a0
         Starting exponent.
+    min_stage
+        Fewest (weighted) events each stage must hold in a replicate: crossovers that leave
+        fewer are not candidates of that replicate, the rule :func:`fit_broken_power_law`
+        applies to the data (``min_stage`` events on each side). Without it a replicate can
+        put x* where its resample has a handful of events below and an unidentified alpha1.
+        A row with no admissible crossover returns NaN.
 
     Returns
     -------
@@ -647,16 +675,18 @@ def broken_fit_weighted(
             idx[b] = np.searchsorted(y_sorted, G[b], side="left")
         rows = np.arange(B)[:, None]
         s_below = PY[rows, idx]
-        n2 = nw[:, None] - PW[rows, idx]
-        return s_below + n2 * G, (PY[:, -1:] - s_below) - n2 * G
+        n1 = PW[rows, idx]
+        n2 = nw[:, None] - n1
+        return s_below + n2 * G, (PY[:, -1:] - s_below) - n2 * G, n1, n2
 
     def solve(G):
-        t1, t2 = stats_at(G)
+        t1, t2, n1, n2 = stats_at(G)
         nn = np.repeat(nw, G.shape[1])
         a1, a2, ll = _newton(
             t1.ravel(), t2.ravel(), nn, G.ravel(), xmin, xmax, discrete, np.full(G.size, float(a0))
         )
-        return a1.reshape(G.shape), a2.reshape(G.shape), ll.reshape(G.shape)
+        ll = np.where((n1 >= min_stage) & (n2 >= min_stage), ll.reshape(G.shape), -np.inf)
+        return a1.reshape(G.shape), a2.reshape(G.shape), ll
 
     G = np.broadcast_to(grid, (B, grid.size))
     a1, a2, ll = solve(G)
@@ -670,11 +700,13 @@ def broken_fit_weighted(
     r = np.arange(B)
     j = np.argmax(fll, axis=1)
     use_fine = fll[r, j] >= ll[r, i]
+    ok = np.isfinite(np.maximum(fll[r, j], ll[r, i]))
+    nan = np.full(B, np.nan)
     return (
-        np.where(use_fine, fa1[r, j], a1[r, i]),
-        np.where(use_fine, fa2[r, j], a2[r, i]),
-        np.exp(np.where(use_fine, F[r, j], G[r, i])),
-        np.maximum(fll[r, j], ll[r, i]),
+        np.where(ok, np.where(use_fine, fa1[r, j], a1[r, i]), nan),
+        np.where(ok, np.where(use_fine, fa2[r, j], a2[r, i]), nan),
+        np.where(ok, np.exp(np.where(use_fine, F[r, j], G[r, i])), nan),
+        np.where(ok, np.maximum(fll[r, j], ll[r, i]), nan),
     )
 
 
@@ -689,3 +721,161 @@ def plausible_grid(fit: BrokenPowerLawFit, max_deviance: float = 25.0) -> np.nda
     i = int(np.argmin(dev))
     keep[max(0, i - 3) : i + 4] = True
     return np.unique(lg[keep])
+
+
+# ----------------------------------------------------------------------------------------------
+# Profile-likelihood intervals of the exponents
+
+
+@dataclass
+class ProfileInterval:
+    """Profile-likelihood confidence interval of one exponent of a broken power law.
+
+    Attributes
+    ----------
+    low, high
+        The interval: the hull of the set ``{a: 2 (l_max - l_p(a)) <= chi2_1(level)}``.
+    level
+        Confidence level.
+    disjoint
+        True when that set has gaps inside the hull (the profile has several modes, e.g. a
+        second crossover candidate); the hull is reported.
+    open_low, open_high
+        True when the set reaches the end of the scanned exponent range (``[-25, 25]`` or
+        ``a_hat -+ 60 se``): that end is a bound, not a crossing.
+    """
+
+    low: float
+    high: float
+    level: float
+    disjoint: bool = False
+    open_low: bool = False
+    open_high: bool = False
+
+    @property
+    def interval(self) -> tuple[float, float]:
+        return (self.low, self.high)
+
+    def to_dict(self) -> dict:
+        return plain(asdict(self))
+
+
+def exponent_profile_ci(
+    x: np.ndarray,
+    fit: BrokenPowerLawFit,
+    which: int = 1,
+    *,
+    level: float = 0.95,
+    n_scan: int = 81,
+) -> ProfileInterval:
+    """Profile-likelihood interval of alpha1 (``which=1``) or alpha2 (``which=2``).
+
+    Method. The profile log-likelihood of alpha1 is ``l_p(a) = max over (alpha2, x*) of
+    l(a, alpha2, x*)``: for each crossover of the fit's own profile grid (``fit.profile_x``,
+    which respects its ``min_stage`` rule) the other exponent is maximised by a one-dimensional
+    Newton iteration (concave: the model is an exponential family for fixed x*), then the best
+    crossover is taken. The interval is the set where the deviance
+    ``2 (fit.loglik - l_p(a))`` is at most ``chi2_1(level)`` (3.84 at 95%; Wilks), scanned on
+    ``n_scan`` points ``a_hat + se * sinh(u)`` (dense near the estimate, out to ``60 se``) and
+    the edges located by interpolating the root deviance ``sqrt(dev)`` (nearly linear in the
+    exponent) with secant steps. Unlike a Wald interval it follows the likelihood when it is
+    skewed or multimodal in x*; unlike the bootstrap at fixed range it does not depend on
+    replicates that move x* onto a handful of events. Disjoint sets are reported as their hull
+    (``disjoint=True``).
+
+    Parameters
+    ----------
+    x
+        The data the fit was made on (values outside ``[fit.xmin, fit.xmax]`` ignored).
+    fit
+        The broken-law fit (its ``profile_x`` grid is reused).
+    which
+        1 for alpha1, 2 for alpha2.
+    level
+        Confidence level.
+    n_scan
+        Scan points; more: finer detection of gaps, linearly slower.
+    """
+    if which not in (1, 2):
+        raise ParameterError(f"which must be 1 or 2, got {which!r}")
+    if not 0 < level < 1:
+        raise ParameterError(f"level must be in (0, 1), got {level}")
+    xs = np.sort(in_range(np.asarray(x, dtype=float).ravel(), fit.xmin, fit.xmax))
+    y = np.log(xs)
+    n = y.size
+    prefix = np.concatenate([[0.0], np.cumsum(y)])
+    G = np.unique(np.log(fit.profile_x))
+    t1, t2, _ = _suff_stats(y, prefix, G)
+    cut = float(stats.chi2.ppf(level, 1))
+    a_hat = fit.alpha1 if which == 1 else fit.alpha2
+    other = fit.alpha2 if which == 1 else fit.alpha1
+    se = fit.stderr1 if which == 1 else fit.stderr2
+    if not (np.isfinite(se) and se > 0):
+        se = 0.1
+
+    def deviance(avals: np.ndarray) -> np.ndarray:
+        avals = np.atleast_1d(np.asarray(avals, dtype=float))
+        m = avals.size
+        A = np.repeat(avals, G.size)
+        L = np.tile(G, m)
+        T1, T2 = np.tile(t1, m), np.tile(t2, m)
+        start_other = np.full(A.shape, other)
+        if which == 1:
+            _, _, ll = _newton(
+                T1, T2, n, L, fit.xmin, fit.xmax, fit.discrete, A, a2_start=start_other, fixed=1
+            )
+        else:
+            _, _, ll = _newton(
+                T1, T2, n, L, fit.xmin, fit.xmax, fit.discrete, start_other, a2_start=A, fixed=2
+            )
+        lp = np.max(ll.reshape(m, G.size), axis=1)
+        return np.maximum(2.0 * (fit.loglik - lp), 0.0)
+
+    u = np.linspace(-math.asinh(60.0), math.asinh(60.0), n_scan)
+    a = np.clip(a_hat + se * np.sinh(u), -25.0, 25.0)
+    a = np.unique(np.concatenate([a, [a_hat]]))
+    dev = deviance(a)
+    inside = dev <= cut
+    k0 = int(np.argmin(np.abs(a - a_hat)))
+    inside[k0] = True
+    idx = np.flatnonzero(inside)
+    i_lo, i_hi = int(idx[0]), int(idx[-1])
+    disjoint = bool(idx.size != i_hi - i_lo + 1)
+
+    # Edges: the root deviance sqrt(dev) is nearly linear in the exponent (exactly so for a
+    # quadratic log-likelihood), so interpolate it linearly inside each bracketing pair of scan
+    # points, then refine with secant steps (both edges in one vectorised evaluation).
+    r = np.sqrt(dev)
+    rc = math.sqrt(cut)
+    brackets = []  # (inside point, outside point) per closed edge
+    if i_lo > 0:
+        brackets.append((i_lo, i_lo - 1))
+    if i_hi < a.size - 1:
+        brackets.append((i_hi, i_hi + 1))
+    found = []
+    if brackets:
+        ai = np.array([a[i] for i, _ in brackets])
+        ao = np.array([a[o] for _, o in brackets])
+        ri = np.array([r[i] for i, _ in brackets])
+        ro = np.array([r[o] for _, o in brackets])
+        for _ in range(3):
+            w = np.clip((rc - ri) / np.where(ro > ri, ro - ri, 1.0), 0.0, 1.0)
+            guess = ai + w * (ao - ai)
+            rg = np.sqrt(deviance(guess))
+            inside_g = rg <= rc
+            ai, ri = np.where(inside_g, guess, ai), np.where(inside_g, rg, ri)
+            ao, ro = np.where(inside_g, ao, guess), np.where(inside_g, ro, rg)
+            if np.all(np.abs(rg - rc) < 1e-3) or np.all(np.abs(ao - ai) < 1e-4 * se):
+                break
+        w = np.clip((rc - ri) / np.where(ro > ri, ro - ri, 1.0), 0.0, 1.0)
+        found = list(ai + w * (ao - ai))
+    low = float(a[0]) if i_lo == 0 else float(found.pop(0))
+    high = float(a[-1]) if i_hi == a.size - 1 else float(found.pop(0))
+    return ProfileInterval(
+        low=low,
+        high=high,
+        level=level,
+        disjoint=disjoint,
+        open_low=i_lo == 0,
+        open_high=i_hi == a.size - 1,
+    )

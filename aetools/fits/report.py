@@ -22,19 +22,25 @@ Durations are fitted in samples; crossovers and ranges are reported in time unit
 from __future__ import annotations
 
 import logging
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from aetools.errors import FitError, ParameterError
-from aetools.fits.bootstrap import percentile_ci, poisson_weights, weighted_single_alpha
+from aetools.fits.bootstrap import (
+    broken_replicates,
+    percentile_ci,
+    poisson_weights,
+    weighted_single_alpha,
+)
 from aetools.fits.broken import (
     BrokenPowerLawFit,
+    ProfileInterval,
     SmoothDurationFit,
-    broken_fit_weighted,
     broken_pdf,
+    exponent_profile_ci,
     fit_smooth_duration,
-    plausible_grid,
 )
 from aetools.fits.compare import ModelComparison, compare_single_broken
 from aetools.fits.lsq import LsqSlope, lsq_exponent
@@ -45,6 +51,17 @@ from aetools.scaling import RelationVerdict, XFit, evaluate_relations, fit_x
 logger = logging.getLogger(__name__)
 
 MIN_EVENTS_TWO_STAGE = 100
+#: Fewest events on each side of a crossover (the data's fit and every bootstrap replicate).
+MIN_STAGE = 20
+#: Default cap of the events fitted (``max_events``): above it a seeded uniform subsample is
+#: fitted. ``fit_event_exponents`` costs ~1-2 s at 1e4 events and ~10 s at 1e5 (n_boot = 200,
+#: benchmarks/bench_fits.py --scaling); the cost above ~3e4 events grows linearly with n (the
+#: parametric LRT/GOF samples, the Poisson weights and their prefix sums), while the statistical
+#: error of the exponents at 1e5 events (~0.005) is already below their systematic errors.
+DEFAULT_MAX_FIT_EVENTS = 100_000
+#: Fewest events ``max_events`` may keep.
+MIN_MAX_EVENTS = 100
+SUBSAMPLE_SEED_OFFSET = 13
 
 
 @dataclass
@@ -74,7 +91,18 @@ class QuantityExponents:
     lsq_single, lsq_stage1, lsq_stage2
         Least-squares slopes of log D over the common range and over the two stages.
     ci
-        Bootstrap percentile intervals: ``single``, ``stage1``, ``stage2``, ``crossover``.
+        The reported 95% intervals: ``single`` (bootstrap percentile), ``stage1``, ``stage2``
+        (profile likelihood) and ``crossover`` (profile likelihood, in fit units: samples for
+        durations); ``ci_method`` names the method of each.
+    ci_bootstrap
+        Poisson-bootstrap percentile intervals of the same keys (crossover re-selected in each
+        replicate), reported beside the profile intervals.
+    ci_profile
+        Profile-likelihood intervals of alpha1 and alpha2 with their flags (``disjoint``: the
+        profile has a second mode inside the cut and the hull is reported).
+    bootstrap
+        Replicate bookkeeping: replicates, how many had no admissible crossover (fewer than
+        ``min_stage`` events on a side everywhere) and were left out of the two-stage intervals.
     notes
         Why something was not computed.
     """
@@ -97,6 +125,10 @@ class QuantityExponents:
     lsq_stage1: LsqSlope | None = None
     lsq_stage2: LsqSlope | None = None
     ci: dict[str, tuple[float, float]] = field(default_factory=dict)
+    ci_method: dict[str, str] = field(default_factory=dict)
+    ci_bootstrap: dict[str, tuple[float, float]] = field(default_factory=dict)
+    ci_profile: dict[str, ProfileInterval] = field(default_factory=dict)
+    bootstrap: dict = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
     #: Display name of the time unit of durations (``s``, ``samples``, ``time units``).
     time_label: str = "time units"
@@ -200,6 +232,10 @@ class QuantityExponents:
                 )
             },
             "ci": {k: list(v) for k, v in self.ci.items()},
+            "ci_method": dict(self.ci_method),
+            "ci_bootstrap": {k: list(v) for k, v in self.ci_bootstrap.items()},
+            "ci_profile": {k: v.to_dict() for k, v in self.ci_profile.items()},
+            "bootstrap": dict(self.bootstrap),
             "notes": list(self.notes),
         }
         if self.discrete and self.unit != 1.0:
@@ -229,18 +265,33 @@ class QuantityExponents:
         )
         if self.broken is not None:
             b = self.broken
-            c1, c2, cx = (self.ci.get(k) for k in ("stage1", "stage2", "crossover"))
+
+            def iv(key: str, scale: float = 1.0, fmt: str = ".3f") -> str:
+                c = self.ci.get(key)
+                if not c or not np.isfinite(c[0]):
+                    return ""
+                return f" [{c[0] * scale:{fmt}}, {c[1] * scale:{fmt}}]"
+
             L.append(
                 f"    two-stage {a}1 = {b.alpha1:.3f} +- {b.stderr1:.3f}, {a}2 = "
-                f"{b.alpha2:.3f} +- {b.stderr2:.3f}, crossover {b.xbreak * u:.4g}"
-                f"{unit_s} (profile 95% CI [{b.xbreak_ci[0] * u:.4g}, "
-                f"{b.xbreak_ci[1] * u:.4g}])"
+                f"{b.alpha2:.3f} +- {b.stderr2:.3f}, crossover {b.xbreak * u:.4g}{unit_s} "
+                "(MLE, Fisher SE)"
             )
-            if c1 and np.isfinite(c1[0]):
+            if "stage1" in self.ci:
                 L.append(
-                    f"      bootstrap 95% CI: {a}1 [{c1[0]:.3f}, {c1[1]:.3f}], {a}2 "
+                    f"      95% CI ({self.ci_method.get('stage1')}): {a}1{iv('stage1')}, "
+                    f"{a}2{iv('stage2')}, crossover{iv('crossover', u, '.4g')}"
+                )
+            cb = self.ci_bootstrap
+            c1, c2, cx = (cb.get(k) for k in ("stage1", "stage2", "crossover"))
+            if c1 and np.isfinite(c1[0]):
+                bad = self.bootstrap.get("n_no_crossover", 0)
+                L.append(
+                    f"      bootstrap percentile 95% CI: {a}1 [{c1[0]:.3f}, {c1[1]:.3f}], {a}2 "
                     f"[{c2[0]:.3f}, {c2[1]:.3f}], crossover [{cx[0] * u:.4g}, "
-                    f"{cx[1] * u:.4g}]"
+                    f"{cx[1] * u:.4g}] (x* re-selected per replicate"
+                    + (f"; {bad} replicates without an admissible x* left out" if bad else "")
+                    + ")"
                 )
             if self.lsq_stage1 is not None:
                 L.append(
@@ -278,6 +329,33 @@ class ExponentReport:
     n_boot: int
     seed: int
     notes: list[str] = field(default_factory=list)
+    #: Usable events of the catalogue, events fitted (a subsample when more than
+    #: ``max_events``) and the cap (0 = none).
+    n_events_usable: int = 0
+    n_events_fitted: int = 0
+    max_events: int = 0
+    #: Wall time of each step of the fits [s] (not in ``to_dict``: the pipeline puts them in
+    #: the result's ``timings_s`` as ``exponents.<step>``).
+    timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def subsampled(self) -> bool:
+        return self.n_events_fitted < self.n_events_usable
+
+    def subsample_dict(self) -> dict:
+        return {
+            "subsampled": self.subsampled,
+            "n_events_usable": self.n_events_usable,
+            "n_events_fitted": self.n_events_fitted,
+            "max_events": self.max_events,
+            "method": (
+                "uniform random subsample without replacement "
+                f"(np.random.default_rng(seed + {SUBSAMPLE_SEED_OFFSET})); distributions and "
+                "<T>_c use all events"
+                if self.subsampled
+                else "all usable events fitted"
+            ),
+        }
 
     def to_dict(self) -> dict:
         plot = {
@@ -295,6 +373,7 @@ class ExponentReport:
                 "scaling_relations": [v.to_dict() for v in self.scaling],
                 "n_boot": self.n_boot,
                 "seed": self.seed,
+                "fitted_events": self.subsample_dict(),
                 "notes": list(self.notes),
                 "plot": plot,
             }
@@ -302,6 +381,12 @@ class ExponentReport:
 
     def summary_lines(self) -> list[str]:
         L = ["  Exponents (MLE; D ~ x^-exponent, density = counts / bin width)"]
+        if self.subsampled:
+            L.append(
+                f"  fitted on a seeded uniform subsample of {self.n_events_fitted} of "
+                f"{self.n_events_usable} events (max_events = {self.max_events}; "
+                "distributions and <T>_c use all events)"
+            )
         for q in (self.size, self.duration):
             if q is not None:
                 L += q.summary_lines()
@@ -340,12 +425,14 @@ def _fit_quantity(
     seed: int,
     n_lrt: int,
     progress: bool,
+    timings: dict[str, float],
 ) -> QuantityExponents:
     symbol = "alpha" if quantity == "size" else "beta"
     x = x[np.isfinite(x) & (x > 0)]
     n = x.size
     notes: list[str] = []
     lo, hi = float(x.min()), float(x.max())
+    t0 = time.perf_counter()
     try:
         rs = select_two_stage_range(x, discrete=discrete, min_events=MIN_EVENTS_TWO_STAGE)
         xmin, xmax = rs.xmin, rs.xmax
@@ -354,6 +441,8 @@ def _fit_quantity(
         notes.append(f"two-stage range not selected ({exc}); full data range used")
     if not xmax > xmin:
         raise FitError(f"all {quantity}s equal: no power law to fit")
+    timings[f"{quantity}_two_stage_range"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
     comp = broken = None
     try:
         comp, single, broken = compare_single_broken(
@@ -378,6 +467,8 @@ def _fit_quantity(
         comparison=comp,
         notes=notes,
     )
+    timings[f"{quantity}_comparison"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
     try:
         q.selected = select_range(x, discrete=discrete, bounded=True, method="widest", resolution=5)
         q.selected_fit = fit_power_law(x, q.selected.xmin, q.selected.xmax, discrete=discrete)
@@ -394,6 +485,7 @@ def _fit_quantity(
             )
         except FitError as exc:
             notes.append(f"smooth duration fit failed: {exc}")
+    timings[f"{quantity}_single_range_lsq_smooth"] = time.perf_counter() - t0
     return q
 
 
@@ -406,6 +498,7 @@ def fit_event_exponents(
     n_boot: int = 200,
     progress: bool = False,
     time_label: str = "time units",
+    max_events: int | None = DEFAULT_MAX_FIT_EVENTS,
 ) -> ExponentReport:
     """Fit every exponent of an event catalogue and test the scaling relations.
 
@@ -428,6 +521,16 @@ def fit_event_exponents(
         Show tqdm progress bars.
     time_label
         Name of the time unit of ``unit`` for the summary lines (``s``, ``time units``).
+    max_events
+        Fit at most this many events: when the catalogue has more usable events, a uniform
+        random subsample of ``max_events`` of them (without replacement, seeded by
+        ``seed + 13``, original order kept) is fitted, and the report says so
+        (``n_events_fitted``, ``n_events_usable``, a summary line and ``fitted_events`` in the
+        JSON). ``0`` or ``None`` fits all events. The default, 1e5, bounds the cost at ~10 s
+        (it grows linearly above ~3e4 events) while the exponents' statistical error there
+        (~0.005) is below their systematic errors; a subsample only widens the intervals as
+        the smaller n implies (they stay valid), and a different subsample seed changes the
+        estimates by about their standard errors.
 
     Returns
     -------
@@ -443,6 +546,9 @@ def fit_event_exponents(
         raise ParameterError(f"unit must be finite and > 0, got {unit!r}")
     if n_boot < 0:
         raise ParameterError(f"n_boot must be >= 0, got {n_boot}")
+    max_events = int(max_events or 0)
+    if max_events < 0 or 0 < max_events < MIN_MAX_EVENTS:
+        raise ParameterError(f"max_events must be 0 (all) or >= {MIN_MAX_EVENTS}, got {max_events}")
     fin = np.isfinite(durations)
     if np.any(durations[fin] != np.round(durations[fin])):
         raise ParameterError("durations must be whole numbers of samples")
@@ -453,6 +559,13 @@ def fit_event_exponents(
     if np.count_nonzero(good) < 10:
         raise FitError(f"{np.count_nonzero(good)} usable events: at least 10 needed")
     s_all, t_all = sizes[good], durations[good]
+    n_usable = s_all.size
+    if max_events and n_usable > max_events:
+        rng = np.random.default_rng(seed + SUBSAMPLE_SEED_OFFSET)
+        keep = np.sort(rng.choice(n_usable, size=max_events, replace=False))
+        s_all, t_all = s_all[keep], t_all[keep]
+        logger.info("fitting a uniform subsample of %d of %d events", max_events, n_usable)
+    timings: dict[str, float] = {}
     quants: dict[str, QuantityExponents | None] = {}
     for name, data, disc in (("size", s_all, False), ("duration", t_all, True)):
         try:
@@ -464,6 +577,7 @@ def fit_event_exponents(
                 seed=seed,
                 n_lrt=n_lrt,
                 progress=progress,
+                timings=timings,
             )
         except FitError as exc:
             quants[name] = None
@@ -483,7 +597,7 @@ def fit_event_exponents(
         lo, hi = q.single.xmin, q.single.xmax
         sel = np.flatnonzero((data >= lo) & (data <= hi))
         order = sel[np.argsort(data[sel], kind="stable")]
-        prepared[key] = (q, order, np.log(data[order]))
+        prepared[key] = (q, order, np.log(data[order]), data[order])
     duration_range = None
     if qd is not None:
         duration_range = (qd.single.xmin, qd.single.xmax)
@@ -492,7 +606,7 @@ def fit_event_exponents(
     def chunks():
         # exponent replicates are computed as a side effect while fit_x consumes the weights
         for W in poisson_weights(s_all.size, n_boot, seed + 7):
-            for key, (q, order, ly) in prepared.items():
+            for key, (q, order, ly, _) in prepared.items():
                 Wq = W[:, order]
                 ka, k1, k2, kx = (
                     ("alpha", "alpha1", "alpha2", "xb_s")
@@ -501,20 +615,15 @@ def fit_event_exponents(
                 )
                 reps[ka].append(weighted_single_alpha(ly, Wq, q.single))
                 if q.broken is not None:
-                    a1, a2, xb, _ = broken_fit_weighted(
-                        ly,
-                        Wq,
-                        plausible_grid(q.broken),
-                        q.broken.xmin,
-                        q.broken.xmax,
-                        q.discrete,
-                        a0=q.single.alpha,
+                    a1, a2, xb = broken_replicates(
+                        ly, Wq, q.broken, min_stage=MIN_STAGE, a0=q.single.alpha
                     )
                     reps[k1].append(a1)
                     reps[k2].append(a2)
                     reps[kx].append(xb)
             yield W
 
+    t0 = time.perf_counter()
     gen = chunks()
     xreps = np.empty(0)
     try:
@@ -527,6 +636,8 @@ def fit_event_exponents(
         pass
     R = {k: (np.concatenate(v) if v else np.empty(0)) for k, v in reps.items()}
     R["x"] = xreps
+    timings["bootstrap_and_x"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
     for key, q in (("s", qs), ("d", qd)):
         if q is None:
             continue
@@ -535,13 +646,51 @@ def fit_event_exponents(
             if key == "s"
             else ("beta", "beta1", "beta2", "xb_d")
         )
-        q.ci["single"] = percentile_ci(R[a])
+        boot = f"bootstrap percentile (Poisson, {n_boot} replicates, range held fixed)"
+        q.ci_bootstrap["single"] = q.ci["single"] = percentile_ci(R[a])
+        q.ci_method["single"] = boot
         q.single.ci_low, q.single.ci_high = q.ci["single"]
+        q.bootstrap = {"n_boot": n_boot, "min_stage": MIN_STAGE}
         if q.broken is not None:
-            q.ci["stage1"] = percentile_ci(R[a1])
-            q.ci["stage2"] = percentile_ci(R[a2])
-            q.ci["crossover"] = percentile_ci(R[xb])
+            q.ci_bootstrap["stage1"] = percentile_ci(R[a1])
+            q.ci_bootstrap["stage2"] = percentile_ci(R[a2])
+            q.ci_bootstrap["crossover"] = percentile_ci(R[xb])
+            bad = int(np.count_nonzero(~np.isfinite(R[a1])))
+            q.bootstrap["n_no_crossover"] = bad
+            q.bootstrap["crossover_search"] = (
+                "x* re-selected in every replicate over the fit's whole profile grid, at "
+                f"crossovers with >= {MIN_STAGE} (weighted) events on each side"
+            )
+            if bad:
+                q.notes.append(
+                    f"{bad} of {n_boot} bootstrap replicates had no crossover with "
+                    f">= {MIN_STAGE} events on each side: left out of the two-stage intervals"
+                )
+            prof = "profile likelihood (chi2_1, Wilks)"
+            for ck, which in (("stage1", 1), ("stage2", 2)):
+                pi = exponent_profile_ci(prepared[key][3], q.broken, which)
+                q.ci_profile[ck] = pi
+                q.ci[ck] = pi.interval
+                q.ci_method[ck] = prof
+                if pi.disjoint:
+                    q.notes.append(
+                        f"the profile likelihood of {q.symbol}{which} has a second mode within "
+                        "the 95% cut (another crossover candidate): the hull is reported"
+                    )
+                if pi.open_low or pi.open_high:
+                    q.notes.append(
+                        f"the 95% profile interval of {q.symbol}{which} reaches the end of the "
+                        "scanned range: the exponent is not bounded by the data on that side"
+                    )
+            q.ci["crossover"] = q.broken.xbreak_ci
+            q.ci_method["crossover"] = prof
+            if q.broken.xbreak_ci_disjoint:
+                q.notes.append(
+                    "the profile likelihood of the crossover has a second mode within the 95% "
+                    "cut: the hull is reported"
+                )
 
+    timings["profile_intervals"] = time.perf_counter() - t0
     # scaling relations: point estimates and joint replicates of the chosen models
     est: dict[str, float | None] = {"x": None if xfit is None else xfit.x}
     rep: dict[str, np.ndarray] = {"x": R["x"]}
@@ -570,5 +719,15 @@ def fit_event_exponents(
             missing[sym + "2"] = f"{name} distribution has no second stage ({why}{p})"
     verdicts = evaluate_relations(est, rep, missing, min_replicates=min(20, max(2, n_boot)))
     return ExponentReport(
-        size=qs, duration=qd, x=xfit, scaling=verdicts, n_boot=n_boot, seed=seed, notes=notes
+        size=qs,
+        duration=qd,
+        x=xfit,
+        scaling=verdicts,
+        n_boot=n_boot,
+        seed=seed,
+        notes=notes,
+        n_events_usable=int(n_usable),
+        n_events_fitted=int(s_all.size),
+        max_events=max_events,
+        timings=timings,
     )
