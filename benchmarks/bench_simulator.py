@@ -186,6 +186,29 @@ def effect_costs(Tc: float, limit: float) -> None:
         print(f"{label:<30}{el:>16.2f}{s.stats.steps / done:>12.1f}{el / base:>8.2f}{note}")
 
 
+def bound_by_rtol(wp: dict, sb: dict) -> None:
+    """The RHS-only bound at every rtol of the work-precision sweep (atol = rtol/100): LSODA's
+    measured ms per time unit over ours' RHS calls per time unit times the jitted RHS cost
+    (from the step breakdown, measured at another moment of the same run)."""
+    t_rhs = sb["ours"]["unit_costs_s"]["rhs"]
+    ours, ls = wp["atol_rel"]["Rodas5P (ours)"], wp["atol_rel"]["LSODA"]
+    print(
+        f"\nthe bound at each rtol (atol = rtol/100; jitted RHS {t_rhs * 1e6:.2f} us): LSODA / "
+        "ours if ours cost only its RHS calls"
+    )
+    print(
+        f"{'rtol':>7}{'LSODA ms/tu':>13}{'ours nfev/tu':>14}{'RHS-only ms/tu':>16}"
+        f"{'bound':>8}{'measured':>10}"
+    )
+    for key, d in ours.items():
+        rhs_only = d["nfev_per_tu"] * t_rhs * 1e3
+        lt = ls[key]["ms_per_tu"]
+        print(
+            f"{float(key):>7.0e}{lt:>13.2f}{d['nfev_per_tu']:>14.0f}{rhs_only:>16.2f}"
+            f"{lt / rhs_only:>8.2f}{lt / d['ms_per_tu']:>10.2f}"
+        )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="short runs (50 time units)")
@@ -200,17 +223,21 @@ def main() -> None:
     args = ap.parse_args()
     w = time.perf_counter()
     print(f"load average: {os.getloadavg()}  (2 cores shared: compare ratios, not seconds)")
+    wp = sb = None
     if not args.only_effects:
         compare(50.0 if args.quick else 2000.0, args.repeat or (3 if args.quick else 1))
         if not args.no_wp:
-            work_precision(
+            wp = work_precision(
                 horizon=5.0,
                 n_windows=1 if args.quick else 3,
                 repeat=3,
                 implicit={"Radau": 1e-5, "BDF": 1e-7} if args.quick else None,
+                divergence_T=None if args.quick else 50.0,
             )
         if not args.no_step:
-            step_breakdown(T=5.0 if args.quick else 20.0, repeat=3 if args.quick else 5)
+            sb = step_breakdown(T=5.0 if args.quick else 20.0, repeat=3 if args.quick else 5)
+        if wp is not None and sb is not None:
+            bound_by_rtol(wp, sb)
     effect_costs(20.0 if args.quick else 200.0, 20.0 if args.quick else 60.0)
     print(f"\nload average at the end: {os.getloadavg()}; {time.perf_counter() - w:.0f} s in all")
 

@@ -395,7 +395,7 @@ def step_breakdown(
     )
     print(
         f"{'LSODA if its RHS calls were free of overhead':<52}{lsoda_rhs_only * 1e3:>8.2f} ms"
-        f"{lsoda_rhs_only / ours_tu:>8.2f}x"
+        f"{lsoda_rhs_only / ours_tu:>8.2f}x  (< 1: it would beat ours as measured)"
     )
     return dict(
         rtol=rtol,

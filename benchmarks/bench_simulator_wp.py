@@ -186,6 +186,42 @@ def pareto_interp(err: np.ndarray, cost: np.ndarray, target: float) -> float:
     return float(np.exp(np.interp(np.log(target), np.log(fe), np.log(fc))))
 
 
+def error_history(y: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """:func:`state_error` at every sample (per field relative to the field's largest
+    |ref| over the whole run)."""
+    out = np.zeros(y.shape[0])
+    for k in range(len(FIELDS)):
+        scale = np.abs(ref[:, k::4]).max()
+        out = np.maximum(out, np.abs(y[:, k::4] - ref[:, k::4]).max(axis=1) / scale)
+    return out
+
+
+def divergence(prob: Problem, T: float = 50.0, marks=(1, 2, 5, 10, 20, 50)) -> dict:
+    """How fast runs at different tolerances separate from the reference (ours at 1e-12)
+    from the first window's start: the running maximum of the error up to each mark. The
+    window length is chosen well before the error grows by orders of magnitude."""
+    t0, y0 = prob.t0, prob.y0
+    ref = run_ours(prob, t0, y0, T, REF_RTOL, REF_RTOL / 100).states
+    rows = {}
+    for label, fn, rt in (
+        ("ours 1e-11", run_ours, 1e-11),
+        ("ours 1e-9", run_ours, 1e-9),
+        ("ours 1e-7", run_ours, 1e-7),
+        ("LSODA 1e-7", lambda *a: run_scipy("LSODA", *a), 1e-7),
+        ("ours 1e-5", run_ours, 1e-5),
+    ):
+        h = np.maximum.accumulate(error_history(fn(prob, t0, y0, T, rt, rt / 100).states, ref))
+        rows[label] = {m: float(h[int(round(m / DT)) - 1]) for m in marks if m <= T}
+    print(
+        f"\ndivergence from ours at rtol 1e-12 (atol = rtol/100), from t = {t0:g}: largest "
+        "error up to t"
+    )
+    print(f"{'run':<14}" + "".join(f"{'t<=' + format(m, 'g'):>10}" for m in marks if m <= T))
+    for label, d in rows.items():
+        print(f"{label:<14}" + "".join(f"{v:>10.1e}" for v in d.values()))
+    return rows
+
+
 def references(prob: Problem, starts, horizon: float) -> dict:
     """The two references per window (ours and Radau at rtol 1e-12) and their agreement."""
     refs, refs_r, r11 = [], [], []
@@ -242,6 +278,37 @@ def sweep(prob, starts, refs, horizon, repeat, rtols, methods, min_rtol, atol_fi
     return results
 
 
+def interpolation_check(prob, starts, refs, horizon, rtols=(1e-7, 1e-9)) -> dict:
+    """Ours with a step ending on every sample (``chunk_samples = 1``: no interpolation) vs
+    the normal run (cubic Hermite between free steps): how much of ours' grid error is the
+    interpolant."""
+    n = int(round(horizon / DT))
+    out = {}
+    print("\nours' grid error: free steps + cubic Hermite vs a step ending on every sample")
+    print(f"{'rtol':>7}{'Hermite':>10}{'on samples':>12}{'end point':>11}")
+    for rt in rtols:
+        errs = {}
+        for cs in (100000, 1):
+            e, ee = 0.0, 0.0
+            for (t0, y0), ref in zip(starts, refs["ours"], strict=True):
+                pr = dataclasses.replace(prob, y0=y0, t0=t0, rtol=rt, atol=rt / 100)
+                s = integrate(
+                    pr,
+                    grid_t0=t0,
+                    dt=DT,
+                    k_start=1,
+                    k_stop=n + 1,
+                    site_cols=np.arange(y0.size),
+                    chunk_samples=cs,
+                )
+                e = max(e, state_error(s.site, ref))
+                ee = max(ee, state_error(s.site, ref, True))
+            errs[cs] = (e, ee)
+        out[f"{rt:g}"] = dict(hermite=errs[100000][0], on_samples=errs[1][0], end=errs[100000][1])
+        print(f"{rt:>7.0e}{errs[100000][0]:>10.1e}{errs[1][0]:>12.1e}{errs[100000][1]:>11.1e}")
+    return out
+
+
 def work_precision(
     horizon: float = 5.0,
     n_windows: int = 3,
@@ -249,13 +316,15 @@ def work_precision(
     rtols=RTOLS,
     implicit: dict | None = None,
     fixed_atol: float | None = 1e-9,
+    divergence_T: float | None = 50.0,
 ) -> dict:
     """Measure and print the work-precision tables; returns the numbers as plain Python.
 
     ``implicit`` maps scipy's implicit methods to the smallest rtol they are run at (they
     cost 0.1-1 s per time unit at tight tolerances); default Radau down to 1e-7, BDF to 1e-9.
     ``fixed_atol``: a second sweep of ours and LSODA only at this atol for every rtol (the
-    main benchmark's setting), None to skip.
+    main benchmark's setting), None to skip. ``divergence_T``: length of the divergence
+    check (:func:`divergence`), None to skip.
     """
     if implicit is None:
         implicit = {"Radau": 1e-7, "BDF": 1e-9}
@@ -266,15 +335,19 @@ def work_precision(
         f"(starts {', '.join(f'{t:.1f}' for t, _ in starts)}), dt = {DT:g}, "
         f"{repeat} repetitions (median)"
     )
+    div = divergence(prob, divergence_T) if divergence_T else None
     refs = references(prob, starts, horizon)
     methods = [OURS, "LSODA"] + list(implicit)
     res = sweep(prob, starts, refs, horizon, repeat, rtols, methods, implicit)
     _print_tables(methods, res, rtols, "atol = rtol / 100")
+    interp = interpolation_check(prob, starts, refs, horizon)
     out = dict(
         horizon=horizon,
         n_windows=n_windows,
         repeat=repeat,
         ref_agreement=refs["agreement"],
+        divergence=div,
+        interpolation=interp,
         atol_rel={m: {f"{k:g}": v for k, v in d.items()} for m, d in res.items()},
     )
     if fixed_atol is not None:
