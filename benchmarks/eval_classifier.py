@@ -1,25 +1,41 @@
 """Evaluate the AE type classifier on the eight Table I presets of the simulator.
 
-Run: ``python benchmarks/eval_classifier.py [--duration T] [--json OUT.json]``.
+Run: ``python benchmarks/eval_classifier.py [--seeds 0 1 2] [--duration T] [--transient T0]
+[--cache DIR] [--json OUT.json]``.
 
-For each Table I case (``docs/model.md``, "signal" column: the paper's type), simulate the
-preset, classify R_AE with :func:`aetools.classify.classify_signal`, estimate the LLE of the
-recorded R_AE (Rosenstein, :func:`aetools.lyapunov.largest_lyapunov_exponent`, on at most
-``--lle-samples`` samples) and print it beside the paper's equation LLE and, when the
-simulator computed it, the simulator's equation LLE. Prints one row per case (with the verdicts
-of the two halves of the record, a check that the record is long enough for stable features),
-the confusion table (paper type x verdict) and the agreement count. The classifier does not
-receive any LLE (verdicts from the signal alone); ``--with-lle`` passes the series LLE in.
+For each Table I case (``docs/model.md``, "signal" column: the paper's type) and each scene
+seed (``run.seed``: the seeded initial inhomogeneity of X), simulate the preset, classify R_AE
+with :func:`aetools.classify.classify_signal` and classify its halves and quarters too: a
+record is **stationary** when both halves get the verdict of the whole record (the quarters
+are printed as information; they are short records, whose envelope noise threshold is twice
+the whole record's). Optionally ``--window W`` prints the verdict of consecutive windows of W
+time units (to see when a record switches regime).
+
+The per-preset summary is the majority verdict over the seeds of the stationary records
+(more than half of them; otherwise "no majority", and "non-stationary" when no record is
+stationary); the confusion table (paper type x summary verdict) and the agreement count are
+computed from it. The series LLE of the whole record (Rosenstein,
+:func:`aetools.lyapunov.largest_lyapunov_exponent`, on at most ``--lle-samples`` samples) is
+printed beside the paper's equation LLE and, when the simulator computed it
+(``--equation-lle``), the simulator's; the classifier does not receive any LLE unless
+``--with-lle``.
+
+``--cache DIR`` keeps every simulated R_AE as ``.npz``; the file name holds the preset, seed,
+transient, duration, tolerances and a hash of the whole scene (every field that reaches the
+simulator), so a rerun with the same settings only classifies.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import hashlib
 import json
 import math
 import sys
 import time
 import warnings
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,6 +48,8 @@ from aetools.classify import classify_signal  # noqa: E402
 from aetools.lyapunov import largest_lyapunov_exponent  # noqa: E402
 
 TYPES = ("I", "II", "III", "IV", "V", "unclassified")
+#: summary verdicts that are not a type
+NO_VERDICT = ("no majority", "non-stationary")
 
 
 @dataclass(frozen=True)
@@ -78,67 +96,158 @@ def preset_for(case: Case) -> str:
     raise LookupError(f"no simulator preset for {case}")
 
 
-def simulate_case(
-    case: Case,
-    duration: float | None,
-    lle: bool,
-    cache: Path | None,
-    transient: float | None = None,
+def make_scene(
+    name: str, *, seed: int | None, duration: float | None, transient: float | None, lle: bool
 ):
-    """Run (or load from ``cache``) the preset of ``case``.
-
-    Returns ``(R_AE, dt, equation_lle, preset_name, sim_seconds)``.
-    """
-    import dataclasses
-
-    from simulator.run import load_result, simulate
+    """The preset ``name`` with the overrides applied (None keeps the preset's value)."""
     from simulator.scene import load_scene
 
-    name = preset_for(case)
     scene = load_scene(name)
-    if lle:
-        scene = dataclasses.replace(scene, outputs=dataclasses.replace(scene.outputs, lle=True))
-    if transient is not None:
-        scene = dataclasses.replace(scene, run=dataclasses.replace(scene.run, transient=transient))
-    dur = scene.run.duration if duration is None else duration
+    run = scene.run
+    run = dataclasses.replace(
+        run,
+        seed=run.seed if seed is None else int(seed),
+        duration=run.duration if duration is None else float(duration),
+        transient=run.transient if transient is None else float(transient),
+    )
+    outputs = dataclasses.replace(scene.outputs, lle=scene.outputs.lle or lle)
+    return dataclasses.replace(scene, run=run, outputs=outputs)
+
+
+def cache_path(cache: Path, scene) -> Path:
+    """Cache file for ``scene``: readable settings plus a hash of the full scene TOML."""
+    r = scene.run
+    digest = hashlib.sha1(scene.to_toml().encode()).hexdigest()[:10]
+    lle = "_lle" if scene.outputs.lle else ""
+    return cache / (
+        f"{scene.name}_s{r.seed}_tr{r.transient:g}_T{r.duration:g}"
+        f"_rt{r.rtol:g}_at{r.atol:g}{lle}_{digest}.npz"
+    )
+
+
+def simulate_scene(scene, cache: Path | None):
+    """Run (or load from ``cache``) ``scene``. Returns ``(R_AE, dt, equation_lle, seconds)``."""
+    from simulator.run import load_result, simulate
+
     path = None
     if cache is not None:
         cache.mkdir(parents=True, exist_ok=True)
-        tr = "" if transient is None else f"_tr{transient:g}"
-        path = cache / f"{name}_T{dur:g}{tr}{'_lle' if lle else ''}.npz"
+        path = cache_path(cache, scene)
         if path.exists():
             res = load_result(path)
-            return res.R_AE, res.dt, res.lle, name, 0.0
+            return res.R_AE, res.dt, res.lle, 0.0
+        # another evaluation process computing the same record: wait for its file
+        lock = path.with_suffix(".lock")
+        try:
+            lock.touch(exist_ok=False)
+        except FileExistsError:
+            while lock.exists() and not path.exists():
+                time.sleep(10)
+            if path.exists():
+                res = load_result(path)
+                return res.R_AE, res.dt, res.lle, 0.0
+            lock.touch()
     t0 = time.perf_counter()
-    res = simulate(scene, duration=dur, progress=sys.stderr.isatty())
-    elapsed = time.perf_counter() - t0
-    if path is not None:
-        res.save(path)
-    return res.R_AE, res.dt, res.lle, name, elapsed
+    try:
+        res = simulate(scene, progress=sys.stderr.isatty())
+        elapsed = time.perf_counter() - t0
+        if path is not None:
+            res.save(path)
+    finally:
+        if path is not None:
+            path.with_suffix(".lock").unlink(missing_ok=True)
+    return res.R_AE, res.dt, res.lle, elapsed
+
+
+def _verdicts(x: np.ndarray, dt: float, parts: int, lle) -> list[str]:
+    return [classify_signal(p, dt=dt, lle=lle).type for p in np.array_split(x, parts)]
+
+
+def evaluate_record(
+    x: np.ndarray, dt: float, *, lle_samples: int, with_lle: bool, window: float | None
+) -> dict:
+    """Classify a record, its halves and quarters (and windows); the series LLE."""
+    lres = None
+    if lle_samples > 0:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            step = max(1, x.size // lle_samples)
+            lres = largest_lyapunov_exponent(x[::step][:lle_samples], dt=dt * step)
+    lle_in = lres.lle if with_lle and lres is not None and lres.converged else None
+    c = classify_signal(x, dt=dt, lle=lle_in)
+    halves = _verdicts(x, dt, 2, lle_in)
+    quarters = _verdicts(x, dt, 4, lle_in)
+    windows = None
+    if window:
+        n = max(1, int(round(x.size * dt / window)))
+        windows = _verdicts(x, dt, n, lle_in)
+    return {
+        "verdict": c.type,
+        "confidence": c.confidence,
+        "reason": c.reason,
+        "scores": c.scores,
+        "features": c.to_dict()["features"],
+        "halves": halves,
+        "quarters": quarters,
+        "windows": windows,
+        "stationary": all(h == c.type for h in halves),
+        "series_lle": (lres.lle if lres.converged else None) if lres is not None else None,
+        "series_lle_raw": lres.lle if lres is not None else None,
+        "n_samples": int(x.size),
+        "dt": dt,
+    }
+
+
+def summarise(records: list[dict]) -> str:
+    """Majority verdict over the stationary records (see the module docstring)."""
+    stat = [r["verdict"] for r in records if r["stationary"]]
+    if not stat:
+        return "non-stationary"
+    (top, n), *_ = Counter(stat).most_common(1)
+    return top if n > len(stat) / 2 else "no majority"
+
+
+def _f(v, fmt=".2f") -> str:
+    return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, fmt)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
+        "--seeds",
+        type=int,
+        nargs="+",
+        default=None,
+        help="scene seeds (initial inhomogeneity); default: the preset's",
+    )
+    ap.add_argument(
         "--duration",
         type=float,
         default=None,
-        help="time units after the transient (default: the preset's)",
+        help="time units recorded after the transient (default: the preset's)",
     )
     ap.add_argument(
         "--transient",
         type=float,
         default=None,
-        help="time units discarded first (default: the preset's)",
+        help="time units integrated and discarded first (default: the preset's)",
     )
-    ap.add_argument("--lle-samples", type=int, default=50_000)
+    ap.add_argument(
+        "--window",
+        type=float,
+        default=None,
+        help="also classify consecutive windows of this many time units",
+    )
+    ap.add_argument(
+        "--lle-samples", type=int, default=50_000, help="samples for the series LLE (0: skip it)"
+    )
     ap.add_argument("--with-lle", action="store_true", help="pass the series LLE to the classifier")
     ap.add_argument(
         "--equation-lle",
         action="store_true",
         help="ask the simulator for the equations' LLE (slower)",
     )
-    ap.add_argument("--only", type=int, nargs="*", help="case indices 0-7")
+    ap.add_argument("--only", nargs="*", help="case indices 0-7 or preset names")
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument(
         "--cache",
@@ -148,70 +257,85 @@ def main() -> None:
     )
     a = ap.parse_args()
 
-    rows = []
-    idx = range(len(CASES)) if not a.only else a.only
+    idx = list(range(len(CASES)))
+    if a.only:
+        names = {preset_for(c): i for i, c in enumerate(CASES)}
+        idx = [int(s) if s.isdigit() else names[s] for s in a.only]
+
+    presets = []
     for i in idx:
         case = CASES[i]
-        r_ae, dt, eq_lle, name, t_sim = simulate_case(
-            case, a.duration, a.equation_lle, a.cache, a.transient
-        )
-        x = np.asarray(r_ae, dtype=np.float64)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            step = max(1, x.size // a.lle_samples)
-            lres = largest_lyapunov_exponent(x[::step][: a.lle_samples], dt=dt * step)
-        lle_in = lres.lle if a.with_lle and lres.converged else None
-        c = classify_signal(x, dt=dt, lle=lle_in)
-        halves = [classify_signal(h, dt=dt, lle=lle_in).type for h in np.array_split(x, 2)]
-        f = c.features
-        rows.append(
+        name = preset_for(case)
+        seeds = a.seeds if a.seeds else [None]
+        records = []
+        for seed in seeds:
+            scene = make_scene(
+                name, seed=seed, duration=a.duration, transient=a.transient, lle=a.equation_lle
+            )
+            r_ae, dt, eq_lle, t_sim = simulate_scene(scene, a.cache)
+            x = np.asarray(r_ae, dtype=np.float64)
+            rec = evaluate_record(
+                x, dt, lle_samples=a.lle_samples, with_lle=a.with_lle, window=a.window
+            )
+            rec.update(
+                seed=scene.run.seed,
+                transient=scene.run.transient,
+                duration=scene.run.duration,
+                rtol=scene.run.rtol,
+                atol=scene.run.atol,
+                equation_lle=eq_lle,
+                sim_seconds=t_sim,
+            )
+            records.append(rec)
+            f = rec["features"]
+            thr = max(0.15, 3 * (f["envelope_acf_noise"] or 0.0))
+            print(
+                f"[{i}] {name} seed {rec['seed']}: paper {case.paper_type:>3}  verdict "
+                f"{rec['verdict']:>12} ({rec['confidence']:.2f})  halves "
+                f"{'/'.join(rec['halves'])}  quarters {'/'.join(rec['quarters'])}"
+                f"{'' if rec['stationary'] else '  NON-STATIONARY'}\n"
+                f"      q={_f(f['quiescent_fraction'])} P={_f(f['periodicity'])} "
+                f"period={_f(f['period'], '.1f')} Penv={_f(f['envelope_periodicity'])} "
+                f"(floor {thr:.3f}) env_period={_f(f['envelope_period'], '.1f')} "
+                f"fl/period={_f(f['fluctuations_per_period'], '.1f')} "
+                f"bpc={_f(f['bursts_per_cycle'], '.3g')} tri={_f(f['triangularity'])} "
+                f"trend={_f(f['trend_fraction'])}  LLE series="
+                f"{_f(rec['series_lle_raw'], '.3g')}"
+                f"{'' if rec['series_lle'] is not None or a.lle_samples <= 0 else '(nc)'} "
+                f"eq={_f(eq_lle, '.3g')}  [{x.size} samples, {t_sim:.0f} s]",
+                flush=True,
+            )
+            if rec["windows"] is not None:
+                print(f"      windows of {a.window:g}: {' '.join(rec['windows'])}", flush=True)
+            print(f"      {rec['reason']}", flush=True)
+        summary = summarise(records)
+        presets.append(
             {
                 "case": i,
                 "preset": name,
-                "model": case.model,
-                "V": case.V,
-                "C_f": case.C_f,
-                "m": case.m,
-                "I": case.I,
                 "paper_type": case.paper_type,
-                "verdict": c.type,
-                "confidence": c.confidence,
-                "reason": c.reason,
-                "scores": c.scores,
-                "features": c.to_dict()["features"],
-                "n_samples": int(x.size),
-                "dt": dt,
-                "series_lle": lres.lle if lres.converged else None,
-                "series_lle_warning": lres.warning,
                 "paper_lle": case.paper_lle,
-                "equation_lle": eq_lle,
-                "sim_seconds": t_sim,
-                "halves": halves,
+                "summary": summary,
+                "records": records,
             }
         )
         print(
-            f"[{i}] {name}: paper {case.paper_type:>3}  verdict {c.type:>12} "
-            f"({c.confidence:.2f})  q={f['quiescent_fraction']:.2f} P={f['periodicity']:.2f} "
-            f"Penv={f['envelope_periodicity']:.2f} bpc={f['bursts_per_cycle']:.3g} "
-            f"cv={f['cycle_interval_cv']:.2f} tri={f['triangularity']:.2f}  "
-            f"LLE series={lres.lle:.3g}{'' if lres.converged else '(nc)'} "
-            f"eq={eq_lle if eq_lle is not None else 'n/a'} "
-            f"paper={case.paper_lle if case.paper_lle is not None else 'NC'}  "
-            f"halves {'/'.join(halves)} [{x.size} samples, {t_sim:.0f} s]",
+            f"[{i}] {name}: paper {case.paper_type}, summary {summary} (verdicts "
+            f"{' '.join(r['verdict'] + ('' if r['stationary'] else '*') for r in records)};"
+            " * non-stationary)\n",
             flush=True,
         )
-        print(f"      {c.reason}", flush=True)
 
-    print()
-    print("Confusion table (rows: paper type, columns: verdict)")
-    print(f"{'':>6}" + "".join(f"{t:>14}" for t in TYPES))
+    cols = TYPES + NO_VERDICT
+    print("Confusion table (rows: paper type, columns: per-preset summary verdict)")
+    print(f"{'':>6}" + "".join(f"{t:>15}" for t in cols))
     for pt in TYPES[:5]:
         counts = [
-            sum(1 for r in rows if r["paper_type"] == pt and r["verdict"] == v) for v in TYPES
+            sum(1 for p in presets if p["paper_type"] == pt and p["summary"] == v) for v in cols
         ]
-        print(f"{pt:>6}" + "".join(f"{n:>14}" for n in counts))
-    agree = sum(r["paper_type"] == r["verdict"] for r in rows)
-    print(f"\nAgreement with the paper: {agree} of {len(rows)}")
+        print(f"{pt:>6}" + "".join(f"{n:>15}" for n in counts))
+    agree = sum(p["paper_type"] == p["summary"] for p in presets)
+    print(f"\nAgreement with the paper: {agree} of {len(presets)}")
     if a.json:
 
         def clean(o):
@@ -219,9 +343,11 @@ def main() -> None:
                 return None
             if isinstance(o, dict):
                 return {k: clean(v) for k, v in o.items()}
+            if isinstance(o, list):
+                return [clean(v) for v in o]
             return o
 
-        a.json.write_text(json.dumps([clean(r) for r in rows], indent=1))
+        a.json.write_text(json.dumps([clean(p) for p in presets], indent=1))
 
 
 if __name__ == "__main__":
