@@ -45,8 +45,9 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from simulator import terms  # noqa: E402
 from simulator.integrators import rodas  # noqa: E402
+from simulator.integrators.banded import band_solve  # noqa: E402
 from simulator.integrators.base import Problem, integrate  # noqa: E402
-from simulator.integrators.condensed import cond_factor, cond_solve, workspace  # noqa: E402
+from simulator.integrators.condensed import KC, cond_factor, cond_solve, workspace  # noqa: E402
 from simulator.run import build_problem, simulate  # noqa: E402
 from simulator.scene import load_scene  # noqa: E402
 
@@ -96,6 +97,18 @@ def _loop_solve(nsite, ncopy, cmat, piv, coef, rcoef, b0, b, z, cxa, reps, solve
         if solve:
             cond_solve(nsite, ncopy, cmat, piv, coef, rcoef, b, z, cxa)
         acc += b[k % b.size]
+    return acc
+
+
+@njit(cache=True)
+def _loop_band_solve(cmat, kc, piv, z0, z, reps):
+    acc = 0.0
+    for k in range(reps):
+        for i in range(z.size):
+            z[i] = z0[i]
+        z[0] += acc * 1e-300
+        band_solve(cmat, kc, kc, piv, z)
+        acc += z[k % z.size]
     return acc
 
 
@@ -196,6 +209,8 @@ def unit_costs(prob: Problem, h: float, blocks: int = 5) -> dict:
     f1 = np.empty(n)
     terms.rhs(kind, p, ip, ynew, f1)
     r = 20000
+    z0 = 1e-3 * rng.standard_normal(z.size)
+    zb = np.empty(z.size)
     t_copy = _per_call(
         lambda k: _loop_solve(nsite, 1, cmat, piv, coef, rcoef, f0, b, z, cxa, k, False), r, blocks
     )
@@ -215,6 +230,7 @@ def unit_costs(prob: Problem, h: float, blocks: int = 5) -> dict:
             blocks,
         )
         - t_copy,
+        band_solve_part=_per_call(lambda k: _loop_band_solve(cmat, KC, piv, z0, zb, k), r, blocks),
         stage_arith=_per_call(
             lambda k: _loop_stages(
                 y, f0, u, rodas.A_TAB, rodas.C_TAB, rodas.B_SOL, h, 1e-7, 1e-9, k
@@ -333,6 +349,12 @@ def step_breakdown(
             f"{8 * st.nlu / attempts:.2f} x {c['cond_solve'] * 1e6:.2f} us",
         ),
         (
+            "  of which band_solve",
+            8 * st.nlu * c["band_solve_part"],
+            f"{8 * st.nlu / attempts:.2f} x {c['band_solve_part'] * 1e6:.2f} us "
+            "(incl. a 100-value copy)",
+        ),
+        (
             "stage arithmetic",
             st.nlu * c["stage_arith"],
             f"{st.nlu / attempts:.2f} x {c['stage_arith'] * 1e6:.2f} us",
@@ -343,7 +365,7 @@ def step_breakdown(
             f"{n / attempts:.2f} x {c['sample'] * 1e6:.2f} us",
         ),
     ]
-    explained = sum(x for _, x, _ in parts)
+    explained = sum(x for label, x, _ in parts if not label.startswith(" "))
     parts.append(("rest (control, loop, caches)", wall - explained, ""))
     print(
         f"\nOne Rodas5P step, VE case 1(i), rtol={rtol:g}, atol={atol:g}, {T:g} time units: "
