@@ -2,7 +2,7 @@
 
 Run:  python benchmarks/bench_simulator.py [--quick] [--repeat R] [--only-effects]
       [--no-wp] [--no-step]
-      (--quick: a ~1-2 min smoke run; the full run takes ~10 min on the shared machine)
+      (--quick: a ~1-2 min smoke run; the full run takes ~6 min on the loaded shared machine)
 
 1. Visco-elastic case 1(i), T time units after a common transient (T = 2000; 50 with
    --quick): ours vs ``solve_ivp(method="LSODA", lband=7, uband=7)`` with the same numba
