@@ -149,9 +149,9 @@ def analyze(
     max_fit_events
         The exponents (fits, x, scaling relations) are computed on a seeded uniform subsample
         of at most this many events; 0 fits all. The distributions and <T>_c always use every
-        event. The fit cost grows linearly with the events fitted (~10 s at 1e5 with
-        ``n_boot = 200``); the summary and JSON (``exponents.fitted_events``) state the
-        subsample's size.
+        event. The fit cost grows linearly with the events fitted (~20 s at 1e5 with
+        ``n_boot = 200`` on a loaded 2-core machine); the summary and JSON
+        (``exponents.fitted_events``) state the subsample's size.
     progress
         Show progress bars for long stages.
 

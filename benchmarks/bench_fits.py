@@ -2,6 +2,7 @@
 aetools.fits against powerlaw 2.0 (``powerlaw.Fit``) on the same data in the same run.
 
 Run: ``PYTHONPATH=. python benchmarks/bench_fits.py [--n 100000] [--boot 200] [--repeat 3]``
+(``--scaling`` / ``--coverage``: see the end of this docstring)
 
 Cases
 -----
@@ -18,6 +19,19 @@ D. Two-stage fit (alpha1 = 0.55, alpha2 = 2.1, x* = 100 on [1, 1e5]): ours only 
 E. Bounded [xmin, xmax] selection ("widest" rule) on case B's data; powerlaw can only scan xmin
    with xmax fixed (subsample as in A).
 Times are medians over ``--repeat`` runs (powerlaw's slow cases run once when they exceed 20 s).
+
+Two more modes (each replaces the table above):
+
+``--scaling``: the whole ``fit_event_exponents`` (n_boot = 200) on constructed two-stage
+   catalogues of ``--sizes`` events (durations from a discrete broken law, sizes = T**1.4 with 5%
+   noise), all events fitted, with the wall time of each step (``ExponentReport.timings``), then
+   the largest size again with the default ``max_events`` cap; and the jitted discrete
+   normaliser against its numpy reference on the same arrays (the part that dominated).
+``--coverage``: 95% intervals of alpha1 and alpha2 of the broken law on ``--seeds`` samples of
+   a few hundred and a few thousand events with known exponents (range known): Wald (Fisher),
+   profile likelihood (reported since schema 1.1), the bootstrap that re-selects x* per
+   replicate (>= 20 events per side), and the previous bootstrap (x* searched near the data's
+   maximum only, no per-replicate rule) as the peer; counts of intervals covering the truth.
 """
 
 from __future__ import annotations
@@ -41,6 +55,108 @@ def _median_time(fn, repeat, max_total=20.0):
     return statistics.median(ts), out
 
 
+def _catalogue(n: int, seed: int):
+    from aetools.fits.sampling import sample_broken_power_law
+
+    rng = np.random.default_rng(seed)
+    t = sample_broken_power_law(n, 0.6, 2.6, 30.5, 1.0, 1e4, discrete=True, seed=seed)
+    return t**1.4 * np.exp(0.05 * rng.standard_normal(n)), t
+
+
+def scaling(sizes: list[int], n_boot: int) -> None:
+    from aetools.fits import fit_event_exponents
+    from aetools.fits._family import discrete_moments, discrete_moments_numpy
+    from aetools.fits.report import DEFAULT_MAX_FIT_EVENTS
+
+    print(f"fit_event_exponents, n_boot = {n_boot}, two-stage sizes and durations")
+    hdr = f"{'events':>9} {'fitted':>9} {'total [s]':>10} {'s/1e4 ev':>9}  largest steps [s]"
+    print(hdr)
+    print("-" * len(hdr))
+    runs = [(n, 0) for n in sizes] + [(max(sizes) * 10, DEFAULT_MAX_FIT_EVENTS)]
+    base = None
+    for n, cap in runs:
+        s, t = _catalogue(n, 1)
+        t0 = time.perf_counter()
+        rep = fit_event_exponents(s, t, n_boot=n_boot, seed=0, max_events=cap)
+        el = time.perf_counter() - t0
+        base = base or el
+        steps = sorted(rep.timings.items(), key=lambda kv: -kv[1])[:4]
+        print(
+            f"{n:9d} {rep.n_events_fitted:9d} {el:10.2f} {el / n * 1e4:9.3f}  "
+            + ", ".join(f"{k} {v:.2f}" for k, v in steps)
+        )
+    rng = np.random.default_rng(0)
+    m = 100_000
+    a = rng.uniform(-1, 4, m)
+    lo = np.floor(rng.uniform(1, 30, m))
+    hi = lo + np.floor(10 ** rng.uniform(0, 5, m))
+    discrete_moments(a[:10], lo[:10], hi[:10])  # compile / load the cache
+    tj, rj = _median_time(lambda: discrete_moments(a, lo, hi), 5)
+    tn, rn = _median_time(lambda: discrete_moments_numpy(a, lo, hi), 5)
+    err = max(
+        float(np.max(np.abs(x - y) / np.maximum(np.abs(y), 1e-300)))
+        for x, y in zip(rj, rn, strict=True)
+    )
+    print(
+        f"\ndiscrete normaliser on {m} pieces: jitted {tj * 1e3:.1f} ms, numpy reference "
+        f"{tn * 1e3:.1f} ms, ratio {tn / tj:.1f}, max relative difference {err:.1e}"
+    )
+
+
+def coverage(seeds: int, n_boot: int, only: list[int] | None = None) -> None:
+    from aetools.fits.bootstrap import percentile_ci, poisson_weights
+    from aetools.fits.broken import (
+        broken_fit_weighted,
+        exponent_profile_ci,
+        fit_broken_power_law,
+        plausible_grid,
+    )
+    from aetools.fits.powerlaw_mle import fit_power_law
+    from aetools.fits.sampling import sample_broken_power_law
+
+    cases = [
+        ("continuous a1=0.55 a2=2.1 x*=100 [1,1e5]", (0.55, 2.1, 100.0, 1.0, 1e5), False),
+        ("continuous a1=0.55 a2=2.1 x*=3 [1,1e4]", (0.55, 2.1, 3.0, 1.0, 1e4), False),
+        ("continuous weak break a1=1.5 a2=2.0 x*=30", (1.5, 2.0, 30.0, 1.0, 1e4), False),
+        ("discrete  b1=0.6 b2=2.6 T*=30.5 [1,1e4]", (0.6, 2.6, 30.5, 1.0, 1e4), True),
+    ]
+    if only is not None:
+        cases = [cases[i] for i in only]
+    methods = ("Wald", "profile", "bootstrap", "old bootstrap")
+    print(f"95% interval coverage over {seeds} seeds, {n_boot} bootstrap replicates")
+    hdr = f"{'case':42} {'n':>5} {'exp':>4} " + " ".join(f"{m:>13}" for m in methods)
+    print(hdr)
+    print("-" * len(hdr))
+    for name, (a1, a2, xb, lo, hi), disc in cases:
+        for n in (300, 3000):
+            cov = np.zeros((2, 4), dtype=int)
+            t0 = time.perf_counter()
+            for seed in range(seeds):
+                x = sample_broken_power_law(n, a1, a2, xb, lo, hi, discrete=disc, seed=seed)
+                f = fit_broken_power_law(x, lo, hi, discrete=disc)
+                ly = np.log(np.sort(x))
+                a0 = fit_power_law(x, lo, hi, discrete=disc).alpha
+                new, old = [], []
+                for W in poisson_weights(n, n_boot, seed + 1000):
+                    g = np.log(f.profile_x)
+                    new.append(broken_fit_weighted(ly, W, g, lo, hi, disc, a0, min_stage=20)[:2])
+                    old.append(broken_fit_weighted(ly, W, plausible_grid(f), lo, hi, disc, a0)[:2])
+                new = np.concatenate(new, axis=1)
+                old = np.concatenate(old, axis=1)
+                wald = f.alpha_ci()
+                for k, truth in enumerate((a1, a2)):
+                    pi = exponent_profile_ci(x, f, k + 1)
+                    ivs = (wald[k], pi.interval, percentile_ci(new[k]), percentile_ci(old[k]))
+                    cov[k] += [lo_ <= truth <= hi_ for lo_, hi_ in ivs]
+            el = time.perf_counter() - t0
+            for k, sym in enumerate(("1", "2")):
+                print(
+                    f"{name if k == 0 else '':42} {n:5d} {sym:>4} "
+                    + " ".join(f"{c:>10d}/{seeds}" for c in cov[k])
+                    + (f"   ({el:.0f} s)" if k == 1 else "")
+                )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=100_000)
@@ -52,8 +168,19 @@ def main() -> None:
         default=10_000,
         help="powerlaw's xmin scans (O(n^2)) run on the first SCAN_MAX events",
     )
+    ap.add_argument("--scaling", action="store_true", help="time fit_event_exponents vs n")
+    ap.add_argument("--sizes", type=int, nargs="+", default=[1_000, 10_000, 30_000, 100_000])
+    ap.add_argument("--coverage", action="store_true", help="interval coverage table")
+    ap.add_argument("--seeds", type=int, default=50)
+    ap.add_argument("--cases", type=int, nargs="+", help="coverage cases to run (indices)")
     args = ap.parse_args()
     warnings.simplefilter("ignore")
+    if args.scaling:
+        scaling(args.sizes, args.boot)
+        return
+    if args.coverage:
+        coverage(args.seeds, args.boot, args.cases)
+        return
     import powerlaw
 
     from aetools.fits import fit_broken_power_law, fit_power_law, select_range

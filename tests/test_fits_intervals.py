@@ -152,3 +152,55 @@ def test_interval_reports_hull_of_bimodal_profile():
     assert hi == pytest.approx(6.0 + (CHI2_95 - 1.0) / (9.0 - 1.0))
     lo, hi, disjoint = _interval(g, np.where(g < 3, 9.0, dev), 5.0)
     assert not disjoint and lo > 3.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("n", [300, 3000])
+@pytest.mark.parametrize("discrete", [False, True])
+def test_interval_coverage_50_seeds_profile_and_bootstrap(n, discrete):
+    """Profile and bootstrap (x* re-selected per replicate) 95% intervals of alpha1 and alpha2
+    at a few hundred and a few thousand events: pooled over the 4 (exponent, method) cells at
+    least 90% coverage, and each cell at least 43 of 50 (an exact 95% interval falls below 43
+    with probability 0.3% per cell, below 45 with 3.8%, too often for 16 cells). Measured:
+    the discrete n = 300 profile interval of alpha2 covered 44/50 here and 47/50 on seeds 0-49
+    (benchmarks/bench_fits.py --coverage): ~91%, the chi-square calibration of a change-point
+    profile at a few hundred events; every other cell 45-50."""
+    a1, a2, xb, lo, hi = (0.6, 2.6, 30.5, 1.0, 1e4) if discrete else (0.55, 2.1, 100.0, 1.0, 1e5)
+    cov = np.zeros((2, 2), dtype=int)
+    for seed in range(50):
+        x = sample_broken_power_law(n, a1, a2, xb, lo, hi, discrete=discrete, seed=2000 + seed)
+        f = fit_broken_power_law(x, lo, hi, discrete=discrete)
+        boot = bootstrap_broken(x, f, n_boot=200, seed=seed)
+        for k, (truth, key) in enumerate(((a1, "alpha1"), (a2, "alpha2"))):
+            pi = exponent_profile_ci(x, f, k + 1)
+            cov[k] += [pi.low <= truth <= pi.high, boot[key][0] <= truth <= boot[key][1]]
+    assert cov.sum() >= 0.9 * cov.size * 50 and np.all(cov >= 43), cov
+
+
+@pytest.mark.slow
+def test_pipeline_interval_coverage_two_stage_catalogues():
+    """The whole chain (range selection, LRT, reported profile intervals) on 40 catalogues of
+    1500 events with known exponents: alpha1 and beta1 covered in >= 90% of the seeds where the
+    two-stage model is chosen (it must be chosen in >= 90%)."""
+    from aetools.fits import fit_event_exponents
+
+    beta1, x = 0.4, 1.5
+    alpha1 = (beta1 + x - 1) / x
+    chosen = cov_a = cov_b = 0
+    seeds = 40
+    for seed in range(seeds):
+        rng = np.random.default_rng(seed)
+        t = sample_broken_power_law(
+            1500, beta1, beta1 + 2, 200.5, 20, 1e6, discrete=True, seed=seed
+        )
+        s = t**x * np.exp(rng.normal(0.0, 0.05, t.size))
+        rep = fit_event_exponents(s, t, n_boot=40, seed=seed)
+        if not (rep.size.two_stage and rep.duration.two_stage):
+            continue
+        chosen += 1
+        lo, hi = rep.size.ci["stage1"]
+        cov_a += lo <= alpha1 <= hi
+        lo, hi = rep.duration.ci["stage1"]
+        cov_b += lo <= beta1 <= hi
+    assert chosen >= 0.9 * seeds
+    assert cov_a >= 0.9 * chosen and cov_b >= 0.9 * chosen, (chosen, cov_a, cov_b)

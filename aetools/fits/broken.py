@@ -557,8 +557,11 @@ def fit_smooth_duration(
     n = ts.size
     if n < 20:
         raise FitError(f"{n} durations in range: the smooth two-stage fit needs at least 20")
-    lt = np.log(ts)
-    sum_lt = float(lt.sum())
+    sum_lt = float(np.log(ts).sum())
+    # the likelihood depends on the data through the distinct values and their counts: integer
+    # durations of a large catalogue have far fewer distinct values than events
+    uniq, counts = np.unique(ts, return_counts=True)
+    lt = np.log(uniq)
     lmin, lmax = math.log(tmin), math.log(tmax)
 
     def nll(p):
@@ -567,7 +570,7 @@ def fit_smooth_duration(
             return 1e300
         return float(
             beta * sum_lt
-            + np.logaddexp(0.0, 2.0 * (lt - ls)).sum()
+            + np.dot(counts, np.logaddexp(0.0, 2.0 * (lt - ls)))
             + n * smooth_log_norm(beta, ls, tmin, tmax, discrete)
         )
 

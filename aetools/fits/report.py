@@ -54,10 +54,11 @@ MIN_EVENTS_TWO_STAGE = 100
 #: Fewest events on each side of a crossover (the data's fit and every bootstrap replicate).
 MIN_STAGE = 20
 #: Default cap of the events fitted (``max_events``): above it a seeded uniform subsample is
-#: fitted. ``fit_event_exponents`` costs ~1-2 s at 1e4 events and ~10 s at 1e5 (n_boot = 200,
-#: benchmarks/bench_fits.py --scaling); the cost above ~3e4 events grows linearly with n (the
-#: parametric LRT/GOF samples, the Poisson weights and their prefix sums), while the statistical
-#: error of the exponents at 1e5 events (~0.005) is already below their systematic errors.
+#: fitted. ``fit_event_exponents`` costs ~7 s at 1e4 events and ~20 s at 1e5 (n_boot = 200,
+#: loaded 2-core machine, benchmarks/bench_fits.py --scaling); above ~3e4 events the cost grows
+#: linearly with n (the parametric LRT/GOF samples, the Poisson weights and their prefix sums),
+#: while the statistical error of the exponents at 1e5 events (~0.005) is already below their
+#: systematic errors.
 DEFAULT_MAX_FIT_EVENTS = 100_000
 #: Fewest events ``max_events`` may keep.
 MIN_MAX_EVENTS = 100
@@ -526,11 +527,11 @@ def fit_event_exponents(
         random subsample of ``max_events`` of them (without replacement, seeded by
         ``seed + 13``, original order kept) is fitted, and the report says so
         (``n_events_fitted``, ``n_events_usable``, a summary line and ``fitted_events`` in the
-        JSON). ``0`` or ``None`` fits all events. The default, 1e5, bounds the cost at ~10 s
-        (it grows linearly above ~3e4 events) while the exponents' statistical error there
-        (~0.005) is below their systematic errors; a subsample only widens the intervals as
-        the smaller n implies (they stay valid), and a different subsample seed changes the
-        estimates by about their standard errors.
+        JSON). ``0`` or ``None`` fits all events. The default, 1e5, bounds the cost at
+        ~20 s (n_boot = 200; it grows linearly above ~3e4 events) while the exponents'
+        statistical error there (~0.005) is below their systematic errors; a subsample only
+        widens the intervals as the smaller n implies (they stay valid), and a different
+        subsample seed changes the estimates by about their standard errors.
 
     Returns
     -------
@@ -666,7 +667,7 @@ def fit_event_exponents(
                     f"{bad} of {n_boot} bootstrap replicates had no crossover with "
                     f">= {MIN_STAGE} events on each side: left out of the two-stage intervals"
                 )
-            prof = "profile likelihood (chi2_1, Wilks)"
+            prof = "profile likelihood, chi2_1 cut (Wilks)"
             for ck, which in (("stage1", 1), ("stage2", 2)):
                 pi = exponent_profile_ci(prepared[key][3], q.broken, which)
                 q.ci_profile[ck] = pi
