@@ -9,9 +9,12 @@ slopes), :mod:`~aetools.fits.bootstrap` and :mod:`~aetools.fits.report` (pipelin
 
 from __future__ import annotations
 
+from aetools.fits.bootstrap import bootstrap_broken
 from aetools.fits.broken import (
     BrokenPowerLawFit,
+    ProfileInterval,
     SmoothDurationFit,
+    exponent_profile_ci,
     fit_broken_power_law,
     fit_smooth_duration,
 )
@@ -31,10 +34,13 @@ __all__ = [
     "ExponentReport",
     "LsqSlope",
     "ModelComparison",
+    "ProfileInterval",
     "QuantityExponents",
     "RangeSelection",
     "SmoothDurationFit",
+    "bootstrap_broken",
     "compare_single_broken",
+    "exponent_profile_ci",
     "fit_broken_power_law",
     "fit_event_exponents",
     "fit_smooth_duration",

@@ -17,6 +17,8 @@ import numpy as np
 
 _SMALL = 1e-2
 _M0 = 32
+with np.errstate(divide="ignore"):
+    _LOGK = np.log(np.arange(1 << 16, dtype=np.float64))  # 512 kB: log of the small integers
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -77,19 +79,24 @@ def _end_terms(kk, llo, ai):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def discrete_moments_kernel(a, lo, hi, out_logz, out_mean, out_var):
+def discrete_moments_kernel(a, lo, hi, out_logz, out_mean, out_var, logk):
     """Flat arrays ``a``, ``lo``, ``hi`` (``a`` already clipped) -> ``log Z``, ``E[log k]``,
-    ``Var[log k]`` of ``k**-a`` on the integers ``lo..hi``, written into the ``out_*`` arrays."""
+    ``Var[log k]`` of ``k**-a`` on the integers ``lo..hi``, written into the ``out_*`` arrays.
+    ``logk[k] = log(k)`` for the integers below ``logk.size`` (a table lookup instead of a log
+    in the direct sum; the same values as ``math.log``)."""
+    nt = logk.size
     for i in range(a.size):
         ai, loi, hii = a[i], lo[i], hi[i]
         llo = math.log(loi)
         s0 = 0.0
         s1 = 0.0
         s2 = 0.0
+        ilo = int(loi)
+        tab = loi == ilo and ilo + _M0 < nt
         for j in range(_M0):
             k = loi + j
             if k <= hii:
-                z = math.log(k) - llo
+                z = (logk[ilo + j] if tab else math.log(k)) - llo
                 w = math.exp(-ai * z)
                 s0 += w
                 s1 += w * z
@@ -138,5 +145,5 @@ def discrete_moments_jit(a: np.ndarray, lo: np.ndarray, hi: np.ndarray):
     lz = np.empty(af.size)
     m = np.empty(af.size)
     v = np.empty(af.size)
-    discrete_moments_kernel(af, lof, hif, lz, m, v)
+    discrete_moments_kernel(af, lof, hif, lz, m, v, _LOGK)
     return lz.reshape(shape), m.reshape(shape), v.reshape(shape)
