@@ -15,7 +15,10 @@ Every run starts from the same post-transient state and discards its first 10 ti
 times (the convergence history), a batch-means standard error (10 batches) and the wall time.
 
 Usage: ``python benchmarks/lle_check.py [--quick] [--cases a,b] [--json out.json]``
-(full: about 40 min on one core; --quick: about 2 min, short runs, not converged).
+(full: about 1 h per case on a loaded 2-core machine; --quick: a few minutes, short runs,
+not converged). ``--separate``: the copies integrated separately at rtol 1e-7 and 1e-4 (see
+:func:`separate_copies`); ``--rtol R --main-only --long T``: the two main runs at another
+tolerance.
 """
 
 from __future__ import annotations
@@ -38,9 +41,12 @@ CHECKPOINTS = (10.0, 30.0, 100.0, 300.0, 1000.0, 3000.0, 10000.0)
 DISCARD_TIME = 10.0
 
 
-def after_transient(name: str):
-    """The preset's problem started from its state after ``run.transient`` (as simulate)."""
+def after_transient(name: str, rtol: float | None = None):
+    """The preset's problem started from its state after ``run.transient`` (as simulate);
+    ``rtol`` (with atol = rtol / 100) replaces the preset's tolerances."""
     scene = load_scene(name)
+    if rtol is not None:
+        scene.run.rtol, scene.run.atol = rtol, rtol / 100
     prob, _ = build_problem(scene)
     tr = scene.run.transient
     n_tr = max(int(math.ceil(tr)), 1)
@@ -93,6 +99,45 @@ def two_trajectory(prob, dt, T, interval, d0):
     )
 
 
+def separate_copies(prob, T, interval, d0, rtol, seed=0):
+    """The two-trajectory method with the copies integrated one after the other, each with
+    its own step-size control (not the simulator's method; what a plain implementation with
+    two solver calls does): their difference then also carries the difference of their
+    discretisation errors, of order rtol |y|, and d0 must be large against it."""
+    n = prob.y0.size
+    u = np.random.default_rng(seed).normal(size=n)
+    ya, yb = prob.y0.copy(), prob.y0 + u * (d0 / np.linalg.norm(u))
+    disc = int(round(DISCARD_TIME / interval))
+    nint = int(round((T + DISCARD_TIME) / interval))
+    logs = []
+    t = prob.t0
+    t0 = time.perf_counter()
+    for k in range(nint):
+        pa = dataclasses.replace(prob, y0=ya, t0=t, rtol=rtol, atol=rtol * 1e-2)
+        pb = dataclasses.replace(pa, y0=yb)
+        ya = integrate(pa, grid_t0=t, dt=interval, k_start=1, k_stop=2).y
+        yb = integrate(pb, grid_t0=t, dt=interval, k_start=1, k_stop=2).y
+        t = prob.t0 + (k + 1) * interval
+        diff = yb - ya
+        d = float(np.linalg.norm(diff))
+        if k >= disc:
+            logs.append(math.log(d / d0))
+        yb = ya + diff * (d0 / d)
+    wall = time.perf_counter() - t0
+    la = np.asarray(logs)
+    hist = np.cumsum(la) / (interval * np.arange(1, la.size + 1))
+    return dict(
+        method=f"separate rtol={rtol:g}",
+        d0=d0,
+        interval=interval,
+        T=float(la.size * interval),
+        lle=float(hist[-1]),
+        se=batch_se(la, interval),
+        history=history_at(hist, interval),
+        wall_s=wall,
+    )
+
+
 def tangent(prob, T, interval):
     disc = int(round(DISCARD_TIME / interval))
     t0 = time.perf_counter()
@@ -117,12 +162,19 @@ def main() -> None:
     ap.add_argument("--cases", default=",".join(PAPER), help="comma-separated presets")
     ap.add_argument("--json", default=None, help="write the rows to this JSON file")
     ap.add_argument("--long", type=float, default=None, help="length of the main runs")
+    ap.add_argument("--rtol", type=float, default=None, help="override the preset's rtol")
+    ap.add_argument("--main-only", action="store_true", help="only the two main runs")
+    ap.add_argument(
+        "--separate",
+        action="store_true",
+        help="instead: copies integrated separately (own step control) at rtol 1e-7 / 1e-4",
+    )
     a = ap.parse_args()
     t_long = a.long or (100.0 if a.quick else 3000.0)
     t_short = 50.0 if a.quick else 1000.0
     rows = []
     for name in a.cases.split(","):
-        prob, dt = after_transient(name)
+        prob, dt = after_transient(name, a.rtol)
         runs = [
             ("2traj", t_long, 1.0, 1e-7),
             ("tan", t_long, 1.0, None),
@@ -134,14 +186,23 @@ def main() -> None:
         ]
         if a.quick:
             runs = runs[:4]
-        for kind, T, iv, d0 in runs:
-            row = two_trajectory(prob, dt, T, iv, d0) if kind == "2traj" else tangent(prob, T, iv)
+        if a.main_only:
+            runs = runs[:2]
+        if a.separate:
+            runs = [("sep", t_short, 1.0, d0, rt) for d0 in (1e-7, 1e-4) for rt in (1e-7, 1e-4)]
+        for kind, T, iv, d0, *rt in runs:
+            if kind == "2traj":
+                row = two_trajectory(prob, dt, T, iv, d0)
+            elif kind == "tan":
+                row = tangent(prob, T, iv)
+            else:
+                row = separate_copies(prob, T, iv, d0, rt[0])
             row["case"] = name
             row["paper"] = PAPER.get(name)
             rows.append(row)
             hist = "  ".join(f"{k}:{v:.4f}" for k, v in row["history"].items())
             print(
-                f"{name:11s} {row['method']:16s} d0={row['d0']!s:6s}"
+                f"{name:11s} {row['method']:18s} d0={row['d0']!s:6s}"
                 f" dt_renorm={row['interval']:<5g} T={row['T']:<6g}"
                 f" LLE={row['lle']:8.4f} +- {row['se']:.4f}"
                 f" (paper {row['paper']})  wall {row['wall_s']:6.1f} s   history {hist}",
