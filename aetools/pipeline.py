@@ -149,7 +149,7 @@ def analyze(
     max_fit_events
         The exponents (fits, x, scaling relations) are computed on a seeded uniform subsample
         of at most this many events; 0 fits all. The distributions and <T>_c always use every
-        event. The fit cost grows linearly with the events fitted (~20 s at 1e5 with
+        event. The fit cost grows linearly with the events fitted (~15-20 s at 1e5 with
         ``n_boot = 200`` on a loaded 2-core machine); the summary and JSON
         (``exponents.fitted_events``) state the subsample's size.
     progress

@@ -25,8 +25,9 @@ Two more modes (each replaces the table above):
 ``--scaling``: the whole ``fit_event_exponents`` (n_boot = 200) on constructed two-stage
    catalogues of ``--sizes`` events (durations from a discrete broken law, sizes = T**1.4 with 5%
    noise), all events fitted, with the wall time of each step (``ExponentReport.timings``), then
-   the largest size again with the default ``max_events`` cap; and the jitted discrete
-   normaliser against its numpy reference on the same arrays (the part that dominated).
+   the largest size x 10 with the default ``max_events`` cap; the peer is the same call with
+   the numpy reference of the discrete normaliser swapped in (up to 3e4 events), and the two
+   normalisers alone on the same 1e5 pieces (medians of 5).
 ``--coverage``: 95% intervals of alpha1 and alpha2 of the broken law on ``--seeds`` samples of
    a few hundred and a few thousand events with known exponents (range known): Wald (Fisher),
    profile likelihood (reported since schema 1.1), the bootstrap that re-selects x* per
@@ -63,26 +64,43 @@ def _catalogue(n: int, seed: int):
     return t**1.4 * np.exp(0.05 * rng.standard_normal(n)), t
 
 
-def scaling(sizes: list[int], n_boot: int) -> None:
+def scaling(sizes: list[int], n_boot: int, peer_max: int = 30_000) -> None:
+    import aetools.fits._family as family
     from aetools.fits import fit_event_exponents
     from aetools.fits._family import discrete_moments, discrete_moments_numpy
     from aetools.fits.report import DEFAULT_MAX_FIT_EVENTS
 
-    print(f"fit_event_exponents, n_boot = {n_boot}, two-stage sizes and durations")
-    hdr = f"{'events':>9} {'fitted':>9} {'total [s]':>10} {'s/1e4 ev':>9}  largest steps [s]"
+    print(
+        f"fit_event_exponents, n_boot = {n_boot}, two-stage sizes and durations, one run each; "
+        f"peer: the same call with the numpy normaliser (events <= {peer_max})"
+    )
+    hdr = (
+        f"{'events':>9} {'fitted':>9} {'total [s]':>10} {'numpy [s]':>10} {'ratio':>6}  "
+        "largest steps [s]"
+    )
     print(hdr)
     print("-" * len(hdr))
     runs = [(n, 0) for n in sizes] + [(max(sizes) * 10, DEFAULT_MAX_FIT_EVENTS)]
-    base = None
+    jitted = family.discrete_moments
     for n, cap in runs:
         s, t = _catalogue(n, 1)
         t0 = time.perf_counter()
         rep = fit_event_exponents(s, t, n_boot=n_boot, seed=0, max_events=cap)
         el = time.perf_counter() - t0
-        base = base or el
+        tn = float("nan")
+        if n <= peer_max:
+            family.discrete_moments = family.discrete_moments_numpy
+            try:
+                t0 = time.perf_counter()
+                peer = fit_event_exponents(s, t, n_boot=n_boot, seed=0, max_events=cap)
+                tn = time.perf_counter() - t0
+            finally:
+                family.discrete_moments = jitted
+            d = abs(peer.duration.exponent1 - rep.duration.exponent1)
+            assert d < 1e-6, f"numpy and jitted normalisers disagree: {d}"
         steps = sorted(rep.timings.items(), key=lambda kv: -kv[1])[:4]
         print(
-            f"{n:9d} {rep.n_events_fitted:9d} {el:10.2f} {el / n * 1e4:9.3f}  "
+            f"{n:9d} {rep.n_events_fitted:9d} {el:10.2f} {tn:10.2f} {tn / el:6.2f}  "
             + ", ".join(f"{k} {v:.2f}" for k, v in steps)
         )
     rng = np.random.default_rng(0)

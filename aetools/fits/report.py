@@ -54,7 +54,7 @@ MIN_EVENTS_TWO_STAGE = 100
 #: Fewest events on each side of a crossover (the data's fit and every bootstrap replicate).
 MIN_STAGE = 20
 #: Default cap of the events fitted (``max_events``): above it a seeded uniform subsample is
-#: fitted. ``fit_event_exponents`` costs ~7 s at 1e4 events and ~20 s at 1e5 (n_boot = 200,
+#: fitted. ``fit_event_exponents`` costs ~4-7 s at 1e4 events and ~14-20 s at 1e5 (n_boot = 200,
 #: loaded 2-core machine, benchmarks/bench_fits.py --scaling); above ~3e4 events the cost grows
 #: linearly with n (the parametric LRT/GOF samples, the Poisson weights and their prefix sums),
 #: while the statistical error of the exponents at 1e5 events (~0.005) is already below their
@@ -528,7 +528,7 @@ def fit_event_exponents(
         ``seed + 13``, original order kept) is fitted, and the report says so
         (``n_events_fitted``, ``n_events_usable``, a summary line and ``fitted_events`` in the
         JSON). ``0`` or ``None`` fits all events. The default, 1e5, bounds the cost at
-        ~20 s (n_boot = 200; it grows linearly above ~3e4 events) while the exponents'
+        ~15-20 s (n_boot = 200; it grows linearly above ~3e4 events) while the exponents'
         statistical error there (~0.005) is below their systematic errors; a subsample only
         widens the intervals as the smaller n implies (they stay valid), and a different
         subsample seed changes the estimates by about their standard errors.
