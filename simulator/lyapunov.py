@@ -299,7 +299,7 @@ class TangentLyapunovRun:
             "t_end": self.t,
             "nfev": self.nfev,
             "njev": self.njev,
-            "min_v": self.min_v,
+            "min_v": None if math.isnan(self.min_v) else self.min_v,
         }
 
 

@@ -4,6 +4,7 @@ against the two-trajectory method (lle_run)."""
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -42,6 +43,8 @@ def test_tangent_exact_on_the_linear_flow_at_the_origin():
     for interval in (0.1, 0.5):
         r = lle_tangent(prob, duration=2.0, interval=interval, direction=vecs[:, i].real)
         assert r.lle == pytest.approx(w[i].real, rel=1e-5)
+    d = json.loads(json.dumps(r.to_dict(), allow_nan=False))
+    assert d["n_renorm"] == 4 and d["lle"] == pytest.approx(r.lle) and d["min_v"] is None
 
 
 def test_tangent_agrees_with_two_trajectories_on_k0():
