@@ -78,10 +78,21 @@ class XFit:
         return plain(asdict(self))
 
 
+#: ``stderr / robust_stderr`` above which the replicates are called heavy-tailed.
+HEAVY_TAIL_RATIO = 1.5
+
+
 @dataclass
 class RelationVerdict:
     """One scaling relation: ``lhs`` vs ``rhs``, ``difference = lhs - rhs`` with its bootstrap
-    standard deviation, ``n_sigma = |difference| / stderr`` and the verdict."""
+    standard deviation, ``n_sigma = |difference| / stderr`` and the verdict.
+
+    ``robust_stderr`` is half the width of the central 68.3% of the difference's replicates
+    (equal to the standard deviation for normal replicates). When ``stderr`` exceeds it by more
+    than ``HEAVY_TAIL_RATIO``, a few replicates (e.g. two-stage refits of a few hundred events
+    whose crossover moved) dominate sigma and make "satisfied" easy: ``heavy_tailed`` is set and
+    the summary says so. The verdict itself still uses ``stderr``.
+    """
 
     name: str
     equation: str
@@ -92,6 +103,8 @@ class RelationVerdict:
     n_sigma: float
     verdict: str
     reason: str = ""
+    robust_stderr: float = float("nan")
+    heavy_tailed: bool = False
 
     def to_dict(self) -> dict:
         return plain(asdict(self))
@@ -362,8 +375,11 @@ def evaluate_relations(
             )
             continue
         se = float(np.std(diff, ddof=1))
+        q16, q84 = np.quantile(diff, [0.5 - 0.6827 / 2, 0.5 + 0.6827 / 2])
+        rse = float(0.5 * (q84 - q16))
         d = lhs - rhs
         ns = abs(d) / se if se > 0 else float("inf")
         verdict = "satisfied" if ns <= n_sigma else "violated"
-        out.append(RelationVerdict(name, eq, lhs, rhs, d, se, float(ns), verdict))
+        heavy = bool(rse > 0 and se > HEAVY_TAIL_RATIO * rse)
+        out.append(RelationVerdict(name, eq, lhs, rhs, d, se, float(ns), verdict, "", rse, heavy))
     return out

@@ -153,3 +153,17 @@ def test_report_names_interval_methods(two_stage_report):
     lines = r.summary_lines()
     assert any("95% CI (profile likelihood" in ln for ln in lines)
     assert any("bootstrap percentile 95% CI" in ln for ln in lines)
+
+
+def test_heavy_tailed_replicates_are_flagged():
+    """A few wild replicates inflate the standard deviation, not the robust one."""
+    rng = np.random.default_rng(0)
+    est = {"x": 1.5, "alpha1": 0.6, "beta1": 0.4, "alpha2": None, "beta2": None}
+    normal = {k: v + 0.02 * rng.standard_normal(400) for k, v in est.items() if v is not None}
+    v = evaluate_relations(est, normal)[0]
+    assert not v.heavy_tailed and v.robust_stderr == pytest.approx(v.stderr, rel=0.15)
+    wild = {k: r.copy() for k, r in normal.items()}
+    wild["alpha1"][:6] = -8.0  # six replicates with an unidentified alpha1
+    w = evaluate_relations(est, wild)[0]
+    assert w.heavy_tailed and w.stderr > 5 * w.robust_stderr
+    assert w.robust_stderr == pytest.approx(v.robust_stderr, rel=0.2)

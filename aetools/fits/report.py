@@ -411,6 +411,12 @@ class ExponentReport:
                     f"    {v.equation}: {v.lhs:.3f} vs {v.rhs:.3f}, difference "
                     f"{v.difference:+.3f} +- {v.stderr:.3f} ({v.n_sigma:.1f} sigma): "
                     f"{v.verdict}"
+                    + (
+                        f" (heavy-tailed replicates: robust sigma {v.robust_stderr:.3f}, "
+                        f"{abs(v.difference) / v.robust_stderr:.1f} robust sigma)"
+                        if v.heavy_tailed
+                        else ""
+                    )
                 )
         for n in self.notes:
             L.append(f"  note: {n}")
