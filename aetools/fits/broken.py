@@ -399,11 +399,14 @@ def _interval(g: np.ndarray, dev: np.ndarray, best: float) -> tuple[float, float
     inside[k] = True
     idx = np.flatnonzero(inside)
     i, j = int(idx[0]), int(idx[-1])
-    lo, hi = g[0], g[-1]
-    if i > 0:
-        lo = g[i - 1] + (CHI2_95 - dev[i - 1]) * (g[i] - g[i - 1]) / (dev[i] - dev[i - 1])
-    if j < g.size - 1:
-        hi = g[j] + (CHI2_95 - dev[j]) * (g[j + 1] - g[j]) / (dev[j + 1] - dev[j])
+
+    def cross(a: int, b: int) -> float:  # linear crossing between points a (out) and b (in)
+        if not dev[a] > dev[b]:  # duplicate grid points: no slope to interpolate
+            return float(g[b])
+        return float(g[b] + (CHI2_95 - dev[b]) * (g[a] - g[b]) / (dev[a] - dev[b]))
+
+    lo = g[0] if i == 0 else cross(i - 1, i)
+    hi = g[-1] if j == g.size - 1 else cross(j + 1, j)
     return float(lo), float(hi), bool(idx.size != j - i + 1)
 
 
