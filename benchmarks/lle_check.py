@@ -16,8 +16,8 @@ times (the convergence history), a batch-means standard error (10 batches) and t
 
 Usage: ``python benchmarks/lle_check.py [--quick] [--cases a,b] [--json out.json]``
 (full: about 1 h per case on a loaded 2-core machine; --quick: a few minutes, short runs,
-not converged). ``--separate``: the copies integrated separately at rtol 1e-7 and 1e-4 (see
-:func:`separate_copies`); ``--rtol R --main-only --long T``: the two main runs at another
+not converged). ``--separate [--separate-rtols 1e-7,1e-4]``: the copies integrated
+separately (see :func:`separate_copies`); ``--rtol R --main-only --long T``: the two main runs at another
 tolerance.
 """
 
@@ -164,6 +164,7 @@ def main() -> None:
     ap.add_argument("--long", type=float, default=None, help="length of the main runs")
     ap.add_argument("--rtol", type=float, default=None, help="override the preset's rtol")
     ap.add_argument("--main-only", action="store_true", help="only the two main runs")
+    ap.add_argument("--separate-rtols", default="1e-7,1e-4", help="rtols of --separate")
     ap.add_argument(
         "--separate",
         action="store_true",
@@ -189,7 +190,8 @@ def main() -> None:
         if a.main_only:
             runs = runs[:2]
         if a.separate:
-            runs = [("sep", t_short, 1.0, d0, rt) for d0 in (1e-7, 1e-4) for rt in (1e-7, 1e-4)]
+            rts = [float(x) for x in a.separate_rtols.split(",")]
+            runs = [("sep", t_short, 1.0, d0, rt) for d0 in (1e-7, 1e-4) for rt in rts]
         for kind, T, iv, d0, *rt in runs:
             if kind == "2traj":
                 row = two_trajectory(prob, dt, T, iv, d0)
