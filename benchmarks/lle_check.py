@@ -17,8 +17,8 @@ times (the convergence history), a batch-means standard error (10 batches) and t
 Usage: ``python benchmarks/lle_check.py [--quick] [--cases a,b] [--json out.json]``
 (full: about 1 h per case on a loaded 2-core machine; --quick: a few minutes, short runs,
 not converged). ``--separate [--separate-rtols 1e-7,1e-4]``: the copies integrated
-separately (see :func:`separate_copies`); ``--rtol R --main-only --long T``: the two main runs at another
-tolerance.
+separately (see :func:`separate_copies`); ``--rtol R --main-only --long T``: the two main
+runs at another tolerance.
 """
 
 from __future__ import annotations
