@@ -165,6 +165,8 @@ def main() -> None:
     ap.add_argument("--rtol", type=float, default=None, help="override the preset's rtol")
     ap.add_argument("--main-only", action="store_true", help="only the two main runs")
     ap.add_argument("--separate-rtols", default="1e-7,1e-4", help="rtols of --separate")
+    ap.add_argument("--separate-d0s", default="1e-7,1e-4", help="d0s of --separate")
+    ap.add_argument("--separate-T", type=float, default=None, help="length of --separate runs")
     ap.add_argument(
         "--separate",
         action="store_true",
@@ -191,7 +193,9 @@ def main() -> None:
             runs = runs[:2]
         if a.separate:
             rts = [float(x) for x in a.separate_rtols.split(",")]
-            runs = [("sep", t_short, 1.0, d0, rt) for d0 in (1e-7, 1e-4) for rt in rts]
+            d0s = [float(x) for x in a.separate_d0s.split(",")]
+            t_sep = a.separate_T or t_short
+            runs = [("sep", t_sep, 1.0, d0, rt) for d0 in d0s for rt in rts]
         for kind, T, iv, d0, *rt in runs:
             if kind == "2traj":
                 row = two_trajectory(prob, dt, T, iv, d0)
