@@ -211,6 +211,44 @@ def _f(v, fmt=".2f") -> str:
     return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, fmt)
 
 
+def print_markdown(presets: list[dict], agree: int) -> None:
+    """The per-record table, the confusion table and the count, as Markdown."""
+    print()
+    print(
+        "| preset | paper | seed | verdict (conf.) | halves | quarters | q | P (period) "
+        "| P_env (threshold) | fl./period | bursts/cycle | triang. | summary |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for p in presets:
+        for k, r in enumerate(p["records"]):
+            f = r["features"]
+            thr = max(0.15, 3 * (f["envelope_acf_noise"] or 0.0))
+            verdict = f"{r['verdict']} ({r['confidence']:.2f})"
+            if not r["stationary"]:
+                verdict += " *"
+            summary = f"**{p['summary']}**" if p["summary"] == p["paper_type"] else p["summary"]
+            print(
+                f"| {p['preset'] if k == 0 else ''} | {p['paper_type'] if k == 0 else ''} "
+                f"| {r['seed']} | {verdict} | {'/'.join(r['halves'])} "
+                f"| {'/'.join(r['quarters'])} | {_f(f['quiescent_fraction'])} "
+                f"| {_f(f['periodicity'])} ({_f(f['period'], '.1f')}) "
+                f"| {_f(f['envelope_periodicity'])} ({thr:.2f}) "
+                f"| {_f(f['fluctuations_per_period'], '.1f')} "
+                f"| {_f(f['bursts_per_cycle'], '.3g')} | {_f(f['triangularity'])} "
+                f"| {summary if k == 0 else ''} |"
+            )
+    cols = TYPES + NO_VERDICT
+    print()
+    print("| paper \\ summary | " + " | ".join(cols) + " |")
+    print("|---" * (len(cols) + 1) + "|")
+    for pt in TYPES[:5]:
+        counts = [
+            sum(1 for p in presets if p["paper_type"] == pt and p["summary"] == v) for v in cols
+        ]
+        print(f"| {pt} | " + " | ".join(str(n) for n in counts) + " |")
+    print(f"\nAgreement with the paper: **{agree} of {len(presets)}**")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
@@ -225,6 +263,13 @@ def main() -> None:
         type=float,
         default=None,
         help="time units recorded after the transient (default: the preset's)",
+    )
+    ap.add_argument(
+        "--duration-of",
+        action="append",
+        default=[],
+        metavar="PRESET=T",
+        help="recorded time units for one preset (overrides --duration; repeatable)",
     )
     ap.add_argument(
         "--transient",
@@ -250,6 +295,9 @@ def main() -> None:
     ap.add_argument("--only", nargs="*", help="case indices 0-7 or preset names")
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument(
+        "--markdown", action="store_true", help="also print the tables as Markdown (for docs)"
+    )
+    ap.add_argument(
         "--cache",
         type=Path,
         default=None,
@@ -262,6 +310,10 @@ def main() -> None:
         names = {preset_for(c): i for i, c in enumerate(CASES)}
         idx = [int(s) if s.isdigit() else names[s] for s in a.only]
 
+    dur_of = {}
+    for item in a.duration_of:
+        key, _, val = item.partition("=")
+        dur_of[key] = float(val)
     presets = []
     for i in idx:
         case = CASES[i]
@@ -270,7 +322,11 @@ def main() -> None:
         records = []
         for seed in seeds:
             scene = make_scene(
-                name, seed=seed, duration=a.duration, transient=a.transient, lle=a.equation_lle
+                name,
+                seed=seed,
+                duration=dur_of.get(name, a.duration),
+                transient=a.transient,
+                lle=a.equation_lle,
             )
             r_ae, dt, eq_lle, t_sim = simulate_scene(scene, a.cache)
             x = np.asarray(r_ae, dtype=np.float64)
@@ -336,6 +392,8 @@ def main() -> None:
         print(f"{pt:>6}" + "".join(f"{n:>15}" for n in counts))
     agree = sum(p["paper_type"] == p["summary"] for p in presets)
     print(f"\nAgreement with the paper: {agree} of {len(presets)}")
+    if a.markdown:
+        print_markdown(presets, agree)
     if a.json:
 
         def clean(o):
