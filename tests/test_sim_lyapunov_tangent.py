@@ -76,3 +76,24 @@ def test_tangent_refuses_bad_arguments():
         lle_tangent(prob, duration=1.0, interval=0.5, discard=2)
     with pytest.raises(ParameterError, match="direction"):
         lle_tangent(prob, duration=1.0, direction=np.zeros(3))
+
+
+@pytest.mark.slow
+def test_k0_case2i_is_not_chaotic_by_both_methods():
+    """k0 case 2(i) (paper: LLE 0.27): over 1000 units after the preset's transient both
+    methods give an LLE within 0.015 of zero (measured 0.0019 two-trajectory, 0.0028 tangent,
+    batch standard error ~0.006) and within 0.01 of each other (docs/simulator.md)."""
+    scene = load_scene("k0_case2i")
+    prob, _ = build_problem(scene)
+    tr = scene.run.transient
+    sol = integrate(prob, grid_t0=0.0, dt=1.0, k_start=0, k_stop=int(tr) + 1)
+    prob = dataclasses.replace(prob, y0=sol.y.copy(), t0=sol.t)
+    T = 1010.0
+    tan = lle_tangent(prob, duration=T, interval=1.0, discard=10)
+    n = int(round(T / 0.05))
+    two = lle_run(
+        prob, grid_t0=prob.t0, dt=0.05, k_start=1, k_stop=n + 1, renorm_every=20, discard=10
+    )
+    assert tan.logs.size == two.logs.size == 1000
+    assert abs(tan.lle) < 0.015 and abs(two.lle) < 0.015
+    assert abs(tan.lle - two.lle) < 0.01
