@@ -22,7 +22,9 @@ printed beside the paper's equation LLE and, when the simulator computed it
 
 ``--cache DIR`` keeps every simulated R_AE as ``.npz``; the file name holds the preset, seed,
 transient, duration, tolerances and a hash of the whole scene (every field that reaches the
-simulator), so a rerun with the same settings only classifies.
+simulator), so a rerun with the same settings only classifies. A run being simulated holds
+``NAME.lock`` beside it; other evaluation processes wait for it instead of simulating the same
+record twice (a lock left by a killed process must be deleted by hand).
 """
 
 from __future__ import annotations
