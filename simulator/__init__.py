@@ -11,7 +11,9 @@ Public API (import from the submodules; importing this package compiles nothing)
   :func:`simulator.scene.preset_names`, :class:`simulator.scene.Scene`
 - :mod:`simulator.model`: ``phi``, ``dphi``, ``peel_force``, ``derived_constants``,
   ``stiffness``, ``r_ae`` and the constants ``V_MAX``, ``F_MAX``, ``VS_MIN``, ``PHI_MIN``
-- :func:`simulator.lyapunov.lle_run`; :func:`simulator.integrators.base.integrate` with
+- :func:`simulator.lyapunov.lle_run` (two nearby trajectories) and
+  :func:`simulator.lyapunov.lle_tangent` (the variational equation, a second method);
+  :func:`simulator.integrators.base.integrate` with
   :class:`simulator.integrators.base.Problem` (the jitted Rodas5P integrator)
 - CLI: :data:`simulator.cli.simulate_command`, :data:`simulator.cli.scenes_command`
 """
