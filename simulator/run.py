@@ -407,6 +407,7 @@ def simulate(
                     k_stop=k_stop,
                     renorm_every=every,
                     d0=out.lle_d0,
+                    discard=out.lle_discard,
                     seed=run.seed,
                     site_cols=site_cols,
                     decim=decim,

@@ -118,6 +118,9 @@ class Outputs:
     site : record one site's (X, v) trajectory (-1: none).
     lle : compute the largest Lyapunov exponent from the equations (two nearby
         trajectories, renormalised every ``lle_interval`` to distance ``lle_d0``).
+    lle_discard : renormalisations at the start left out of the average (the time the
+        neighbour takes to turn into the most unstable direction; 0 keeps all, as the paper's
+        formula does).
     """
 
     fields: bool = False
@@ -126,6 +129,7 @@ class Outputs:
     lle: bool = False
     lle_interval: float = 1.0
     lle_d0: float = 1e-7
+    lle_discard: int = 0
 
 
 @dataclass
@@ -291,6 +295,8 @@ def validate_scene(scene: Scene) -> None:
         raise SceneError(f"run.duration ({r.duration}) must be at least run.dt ({r.dt})")
     if not -1 <= o.site < p.N:
         raise SceneError(f"outputs.site must be -1 (none) or 0..{p.N - 1}, got {o.site}")
+    if o.lle_discard < 0:
+        raise SceneError(f"outputs.lle_discard must be >= 0, got {o.lle_discard}")
     if o.field_decimation < 1:
         raise SceneError(f"outputs.field_decimation must be >= 1, got {o.field_decimation}")
     if i.v >= 1:

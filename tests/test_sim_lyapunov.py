@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from aetools.errors import SceneError
 from simulator import terms
 from simulator.integrators.base import Problem
 from simulator.lyapunov import lle_run
@@ -100,3 +101,38 @@ def test_lle_discard_leaves_out_the_alignment():
     assert cut.history.size == kept.history.size - 10
     assert cut.lle == pytest.approx(lam, rel=1e-4)
     assert abs(kept.lle - lam) > 10 * abs(cut.lle - lam)
+
+
+def test_lle_discard_from_scene():
+    """outputs.lle_discard leaves the first renormalisations out of the reported average."""
+    toml = """
+[parameters]
+N = 6
+[initial]
+v = 0.9
+[run]
+duration = 5.0
+transient = 0.0
+dt = 0.05
+[outputs]
+lle = true
+lle_interval = 0.5
+lle_discard = %d
+"""
+    full = simulate(scene_from_toml(toml % 0))
+    cut = simulate(scene_from_toml(toml % 3))
+    assert full.lle_history.size == 10 and cut.lle_history.size == 7
+    # same trajectories (same seed and steps): the cut estimate is the average of the last 7
+    # intervals, recovered from the full run's running sums (every interval here spans 0.5,
+    # except the first, which is one dt shorter)
+    spans = np.full(10, 0.5)
+    spans[0] -= 0.05
+    sums = full.lle_history * np.cumsum(spans)
+    expect = (sums[-1] - sums[2]) / spans[3:].sum()
+    assert cut.lle == pytest.approx(expect, rel=1e-9, abs=1e-12)
+    assert cut.lle != pytest.approx(full.lle, rel=1e-3)
+
+
+def test_lle_discard_negative_is_an_error():
+    with pytest.raises(SceneError, match="outputs.lle_discard"):
+        scene_from_toml("[outputs]\nlle = true\nlle_discard = -1\n")
