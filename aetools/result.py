@@ -18,7 +18,7 @@ from aetools.signal import Signal
 
 SCHEMA_NAME = "aetools.analysis"
 #: Bumped on any change of the JSON layout: major for removed/renamed keys, minor for additions.
-SCHEMA_VERSION = "1.1"
+SCHEMA_VERSION = "1.2"
 
 #: Samples of the signal kept in the JSON so that ``aetools plot`` can redraw the excerpt.
 EXCERPT_SAMPLES = 4000

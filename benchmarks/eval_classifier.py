@@ -117,9 +117,15 @@ def make_scene(
 
 
 def cache_path(cache: Path, scene) -> Path:
-    """Cache file for ``scene``: readable settings plus a hash of the full scene TOML."""
+    """Cache file for ``scene``: readable settings plus a hash of every scene field that can
+    change R_AE (all but the description and the outputs other than the LLE's, so that a new
+    output option does not invalidate a cache)."""
     r = scene.run
-    digest = hashlib.sha1(scene.to_toml().encode()).hexdigest()[:10]
+    d = scene.to_dict()
+    d.pop("description")
+    o = d.pop("outputs")
+    d["lle"] = {k: v for k, v in o.items() if o["lle"] and k.startswith("lle")}
+    digest = hashlib.sha1(json.dumps(d, sort_keys=True).encode()).hexdigest()[:10]
     lle = "_lle" if scene.outputs.lle else ""
     return cache / (
         f"{scene.name}_s{r.seed}_tr{r.transient:g}_T{r.duration:g}"
@@ -162,7 +168,10 @@ def simulate_scene(scene, cache: Path | None):
 
 
 def _verdicts(x: np.ndarray, dt: float, parts: int, lle) -> list[str]:
-    return [classify_signal(p, dt=dt, lle=lle).type for p in np.array_split(x, parts)]
+    return [
+        classify_signal(p, dt=dt, lle=lle, check_halves=False).type
+        for p in np.array_split(x, parts)
+    ]
 
 
 def evaluate_record(

@@ -150,6 +150,8 @@ def test_archetype(expected, make, seed):
     # the reason names the deciding features with their values
     assert any(w in c.reason for w in ("quiescent", "Silence", "silence", "autocorrelation"))
     assert len(c.reason) < 400
+    # every archetype is stationary by construction: each half alone gets the same verdict
+    assert c.halves == (expected, expected) and c.stationary, c.summary_lines()
 
 
 def test_archetype_features_physical():
@@ -263,3 +265,24 @@ def test_long_signal_linear_cost():
     x = type_iv(2, n=1_000_000)
     c = classify_signal(x, dt=0.1)
     assert c.type == "IV"
+
+
+def test_halves_flag_a_regime_change():
+    """A record that changes type half-way: the halves are reported, the reason says the
+    record is not stationary, the JSON carries both (the whole-record verdict is kept)."""
+    x = np.concatenate([type_v(0, n=20_000), periodic_bursts_silence(0, n=20_000)])
+    c = classify_signal(x, dt=0.1)
+    assert c.halves == ("V", "I")
+    assert c.stationary is False
+    assert "not stationary" in c.reason
+    d = json.loads(json.dumps(c.to_dict()))
+    assert d["halves"] == ["V", "I"] and d["stationary"] is False
+    assert any("NOT the whole record's verdict" in ln for ln in c.summary_lines())
+    whole = classify_signal(x, dt=0.1, check_halves=False)
+    assert whole.halves is None and whole.stationary is None
+    assert (whole.type, whole.confidence) == (c.type, c.confidence)
+
+
+def test_halves_skipped_for_short_records():
+    c = classify_signal(type_v(0, n=300), dt=0.1)
+    assert c.halves is None and c.to_dict()["stationary"] is None

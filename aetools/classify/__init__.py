@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 
+import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike
 
@@ -17,6 +18,9 @@ from aetools.classify.decide import TYPE_NAMES, TYPES, Classification, decide, s
 from aetools.classify.features import compute_features
 
 logger = logging.getLogger(__name__)
+
+#: Shortest half-record :func:`classify_signal` classifies for its stationarity check.
+MIN_HALF_SAMPLES = 200
 
 __all__ = [
     "TYPES",
@@ -35,6 +39,7 @@ def classify_signal(
     dt: float = 1.0,
     events: pd.DataFrame | None = None,
     lle: float | None = None,
+    check_halves: bool = True,
 ) -> Classification:
     """Classify an acoustic-energy signal R_AE(t) as AE type I-V or "unclassified".
 
@@ -55,13 +60,32 @@ def classify_signal(
     lle
         Optional largest Lyapunov exponent: a positive value (chaos) halves the type V score,
         a non-positive one the type II score (a physical tie-breaker).
+    check_halves
+        Also classify the first and the second half of the record on their own (features
+        recomputed, same ``lle``; about twice the cost) and report them in ``halves``: a
+        record whose halves get another verdict than the whole is not stationary over its
+        length (a regime change, a drifting amplitude that moves the noise floor), and the
+        reason says so. The verdict and confidence of the whole record are not changed.
+        Skipped for records shorter than ``2 * MIN_HALF_SAMPLES``.
 
     Returns
     -------
     Classification
-        ``type``, ``confidence`` in [0, 1], ``features``, ``reason``, ``scores``.
+        ``type``, ``confidence`` in [0, 1], ``features``, ``reason``, ``scores``, ``halves``.
     """
     feats = compute_features(values, dt=dt, events=events, lle=lle)
     c = decide(feats)
+    x = np.asarray(values, dtype=float).ravel()
+    if check_halves and x.size >= 2 * MIN_HALF_SAMPLES:
+        halves = tuple(
+            decide(compute_features(part, dt=dt, events=None, lle=lle)).type
+            for part in np.array_split(x, 2)
+        )
+        c.halves = halves
+        if not c.stationary:
+            c.reason += (
+                f" The two halves of the record alone are {halves[0]} and {halves[1]}: the"
+                " record is not stationary over its length."
+            )
     logger.info("AE type %s (confidence %.2f): %s", c.type, c.confidence, c.reason)
     return c

@@ -87,6 +87,10 @@ class Classification:
         Score of each type in [0, 1].
     conditions
         The soft conditions (Q, C, S, Pc, Irr, M, R, T) in [0, 1].
+    halves
+        The verdicts of the first and the second half of the record on their own (a
+        stationarity check, see :func:`aetools.classify.classify_signal`); ``None`` when not
+        checked.
     """
 
     type: str
@@ -95,6 +99,14 @@ class Classification:
     reason: str
     scores: dict[str, float]
     conditions: dict[str, float] = field(default_factory=dict)
+    halves: tuple[str, str] | None = None
+
+    @property
+    def stationary(self) -> bool | None:
+        """Whether both halves get the whole record's verdict (``None``: not checked)."""
+        if self.halves is None:
+            return None
+        return all(h == self.type for h in self.halves)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary (NaN becomes None)."""
@@ -111,6 +123,8 @@ class Classification:
             "scores": {k: clean(v) for k, v in self.scores.items()},
             "conditions": {k: clean(v) for k, v in self.conditions.items()},
             "features": {k: clean(v) for k, v in self.features.items()},
+            "halves": list(self.halves) if self.halves is not None else None,
+            "stationary": self.stationary,
         }
 
     def summary_lines(self) -> list[str]:
@@ -121,6 +135,15 @@ class Classification:
             f"  reason: {self.reason}",
             "  scores: " + "  ".join(f"{k}={v:.2f}" for k, v in self.scores.items()),
         ]
+        if self.halves is not None:
+            h = " / ".join(self.halves)
+            if self.stationary:
+                lines.append(f"  halves: {h} (the verdict holds on both halves)")
+            else:
+                lines.append(
+                    f"  halves: {h}: NOT the whole record's verdict; the record is not "
+                    "stationary over its length, read the verdict with care"
+                )
         keys = [
             ("quiescent_fraction", "quiescent fraction", ".2f"),
             ("periodicity", "periodicity (ACF peak)", ".2f"),
