@@ -274,10 +274,10 @@ def test_halves_flag_a_regime_change():
     c = classify_signal(x, dt=0.1)
     assert c.halves == ("V", "I")
     assert c.stationary is False
-    assert "not stationary" in c.reason
+    assert "does not hold on each half" in c.reason
     d = json.loads(json.dumps(c.to_dict()))
     assert d["halves"] == ["V", "I"] and d["stationary"] is False
-    assert any("NOT the whole record's verdict" in ln for ln in c.summary_lines())
+    assert any("not both the whole record's verdict" in ln for ln in c.summary_lines())
     whole = classify_signal(x, dt=0.1, check_halves=False)
     assert whole.halves is None and whole.stationary is None
     assert (whole.type, whole.confidence) == (c.type, c.confidence)

@@ -85,7 +85,8 @@ def classify_signal(
         if not c.stationary:
             c.reason += (
                 f" The two halves of the record alone are {halves[0]} and {halves[1]}: the"
-                " record is not stationary over its length."
+                " verdict does not hold on each half (the record is not stationary: a change of"
+                " regime or of amplitude; or the halves are too short for stable features)."
             )
     logger.info("AE type %s (confidence %.2f): %s", c.type, c.confidence, c.reason)
     return c

@@ -141,8 +141,8 @@ class Classification:
                 lines.append(f"  halves: {h} (the verdict holds on both halves)")
             else:
                 lines.append(
-                    f"  halves: {h}: NOT the whole record's verdict; the record is not "
-                    "stationary over its length, read the verdict with care"
+                    f"  halves: {h}: not both the whole record's verdict (a non-stationary "
+                    "record, or halves too short for stable features): read it with care"
                 )
         keys = [
             ("quiescent_fraction", "quiescent fraction", ".2f"),
