@@ -57,6 +57,18 @@ class LyapunovRun:
         return {"lle": self.lle, "interval": self.interval, "n_renorm": int(self.history.size)}
 
 
+def _start_direction(n: int, seed: int, direction: np.ndarray | None) -> np.ndarray:
+    """Start vector (not normalised): a copy of ``direction``, checked, or standard normal
+    components from ``seed``."""
+    if direction is None:
+        u = np.random.default_rng(seed).normal(size=n)
+    else:
+        u = np.array(direction, dtype=float)
+        if u.shape != (n,) or not np.all(np.isfinite(u)) or not np.any(u):
+            raise ParameterError(f"direction must be {n} finite values, not all zero")
+    return u
+
+
 def _concat(parts: list[SampledSolution], n: int, status: int, stats: np.ndarray):
     first = parts[0]
     obs = np.concatenate([s.obs for s in parts])
@@ -110,12 +122,7 @@ def lle_run(
     the failure status.
     """
     n = problem.y0.size
-    if direction is None:
-        u = np.random.default_rng(seed).normal(size=n)
-    else:
-        u = np.array(direction, dtype=float)
-        if u.shape != (n,) or not np.all(np.isfinite(u)) or not np.any(u):
-            raise ParameterError(f"direction must be {n} finite values, not all zero")
+    u = _start_direction(n, seed, direction)
     u *= d0 / np.linalg.norm(u)
     z = np.concatenate([problem.y0, problem.y0 + u])
     ip = problem.ip.copy()
@@ -402,12 +409,7 @@ def lle_tangent(
         calls[1] += 1
         return tangent_jac_packed(kind, p, ip, z, kl, ku, floor)
 
-    if direction is None:
-        xi = np.random.default_rng(seed).normal(size=n)
-    else:
-        xi = np.array(direction, dtype=float)
-        if xi.shape != (n,) or not np.all(np.isfinite(xi)) or not np.any(xi):
-            raise ParameterError(f"direction must be {n} finite values, not all zero")
+    xi = _start_direction(n, seed, direction)
     xi /= np.linalg.norm(xi)
     z = np.empty(2 * n)
     z[0::2] = problem.y0

@@ -30,8 +30,8 @@ def test_lorenz_largest_exponent():
     assert r.solution.obs.size == 10_001
 
 
-def test_lle_output_of_simulate():
-    sc = scene_from_toml("""
+#: A 6-site k_g scene, 5 time units with the LLE renormalised every 0.5 (10 intervals).
+SMALL_LLE_SCENE = """
 [parameters]
 N = 6
 [initial]
@@ -43,7 +43,11 @@ dt = 0.05
 [outputs]
 lle = true
 lle_interval = 0.5
-""")
+"""
+
+
+def test_lle_output_of_simulate():
+    sc = scene_from_toml(SMALL_LLE_SCENE)
     r = simulate(sc)
     assert r.lle is not None and np.isfinite(r.lle)
     assert r.lle_history.size == 10
@@ -105,22 +109,8 @@ def test_lle_discard_leaves_out_the_alignment():
 
 def test_lle_discard_from_scene():
     """outputs.lle_discard leaves the first renormalisations out of the reported average."""
-    toml = """
-[parameters]
-N = 6
-[initial]
-v = 0.9
-[run]
-duration = 5.0
-transient = 0.0
-dt = 0.05
-[outputs]
-lle = true
-lle_interval = 0.5
-lle_discard = %d
-"""
-    full = simulate(scene_from_toml(toml % 0))
-    cut = simulate(scene_from_toml(toml % 3))
+    full = simulate(scene_from_toml(SMALL_LLE_SCENE + "lle_discard = 0\n"))
+    cut = simulate(scene_from_toml(SMALL_LLE_SCENE + "lle_discard = 3\n"))
     assert full.lle_history.size == 10 and cut.lle_history.size == 7
     # same trajectories (same seed and steps): the cut estimate is the average of the last 7
     # intervals, recovered from the full run's running sums (every interval here spans 0.5,
