@@ -88,27 +88,44 @@ def _site_kin(p, y, j, nv, roller):
     return (V - v) * vc, 0.0, 1.0, 1.0, 1.0
 
 
-@njit(cache=True, error_model="numpy", fastmath=SAFE_FASTMATH)
-def _peel_rhs(p, ip, y, out, roller):
-    # One pass over the sites with the neighbours' kinematics rolled along (each site's sin,
-    # cos, sqrt computed once; no work arrays: allocation costs ~10 % of a call at N = 50).
-    n = ip[IP_N]
-    nv = 4 if roller else 2
-    vc = p[P_VC]
-    Cf = p[P_CF]
-    R = p[P_R]
-    ll = p[P_L]
-    gam = p[P_GAMMA]
-    k0 = p[P_K0]
-    kg0 = p[P_KG0]
-    dk = p[P_DK]
-    tau = p[P_TAU]
+@njit(cache=True, inline="always", error_model="numpy")
+def _unpack(p, ip):
+    """The peel model's scalars from ``p`` and its effect flags from ``ip`` (shared by the RHS
+    and the Jacobian, which must read them alike); ``need_e`` = some effect uses
+    exp(-X / (v tau_a))."""
     ve_k = ip[IP_VE_K] != 0
     ve1 = ip[IP_VE1] != 0
     ve2 = ip[IP_VE2] != 0
     ve3 = ip[IP_VE3] != 0
     keep_den = ip[IP_DEN] != 0
     need_e = ve_k or ve1 or ve2 or ve3 or keep_den
+    return (
+        p[P_V],
+        p[P_VC],
+        p[P_CF],
+        p[P_R],
+        p[P_L],
+        p[P_GAMMA],
+        p[P_K0],
+        p[P_KG0],
+        p[P_DK],
+        p[P_TAU],
+        ve_k,
+        ve1,
+        ve2,
+        ve3,
+        keep_den,
+        need_e,
+    )
+
+
+@njit(cache=True, error_model="numpy", fastmath=SAFE_FASTMATH)
+def _peel_rhs(p, ip, y, out, roller):
+    # One pass over the sites with the neighbours' kinematics rolled along (each site's sin,
+    # cos, sqrt computed once; no work arrays: allocation costs ~10 % of a call at N = 50).
+    n = ip[IP_N]
+    nv = 4 if roller else 2
+    _, vc, Cf, R, ll, gam, k0, kg0, dk, tau, ve_k, ve1, ve2, ve3, keep_den, need_e = _unpack(p, ip)
     # site i's kinematics (xd0, s, c, g, L); its neighbours' Xdot: xdm (i - 1), xdp (i + 1)
     xd0, s, c, g, L = _site_kin(p, y, 0, nv, roller)
     xdm = xd0
@@ -371,22 +388,7 @@ def _peel_jac(p, ip, y, jac, kl, off, roller):
     omega_i and Xdot_{i-1,i,i+1}, with Xdot_j = (V - v_j) v_c + R g_j s_j omega_j."""
     n = ip[IP_N]
     nv = 4 if roller else 2
-    V = p[P_V]
-    vc = p[P_VC]
-    Cf = p[P_CF]
-    R = p[P_R]
-    ll = p[P_L]
-    gam = p[P_GAMMA]
-    k0 = p[P_K0]
-    kg0 = p[P_KG0]
-    dk = p[P_DK]
-    tau = p[P_TAU]
-    ve_k = ip[IP_VE_K] != 0
-    ve1 = ip[IP_VE1] != 0
-    ve2 = ip[IP_VE2] != 0
-    ve3 = ip[IP_VE3] != 0
-    keep_den = ip[IP_DEN] != 0
-    need_e = ve_k or ve1 or ve2 or ve3 or keep_den
+    V, vc, Cf, R, ll, gam, k0, kg0, dk, tau, ve_k, ve1, ve2, ve3, keep_den, need_e = _unpack(p, ip)
     xd = np.empty(n)
     ss = np.zeros(n)
     cc = np.ones(n)
