@@ -185,8 +185,8 @@ def evaluate_record(
             step = max(1, x.size // lle_samples)
             lres = largest_lyapunov_exponent(x[::step][:lle_samples], dt=dt * step)
     lle_in = lres.lle if with_lle and lres is not None and lres.converged else None
-    c = classify_signal(x, dt=dt, lle=lle_in)
-    halves = _verdicts(x, dt, 2, lle_in)
+    c = classify_signal(x, dt=dt, lle=lle_in)  # also classifies the halves (c.halves)
+    halves = list(c.halves) if c.halves is not None else _verdicts(x, dt, 2, lle_in)
     quarters = _verdicts(x, dt, 4, lle_in)
     windows = None
     if window:
