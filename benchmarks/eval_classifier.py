@@ -34,6 +34,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import os
 import sys
 import time
 import warnings
@@ -51,7 +52,7 @@ from aetools.lyapunov import largest_lyapunov_exponent  # noqa: E402
 
 TYPES = ("I", "II", "III", "IV", "V", "unclassified")
 #: summary verdicts that are not a type
-NO_VERDICT = ("no majority", "non-stationary")
+NO_VERDICT = ("no majority", "non-stationary", "no record")
 
 
 @dataclass(frozen=True)
@@ -99,7 +100,15 @@ def preset_for(case: Case) -> str:
 
 
 def make_scene(
-    name: str, *, seed: int | None, duration: float | None, transient: float | None, lle: bool
+    name: str,
+    *,
+    seed: int | None,
+    duration: float | None,
+    transient: float | None,
+    lle: bool,
+    rtol: float | None = None,
+    atol: float | None = None,
+    amplitude: float | None = None,
 ):
     """The preset ``name`` with the overrides applied (None keeps the preset's value)."""
     from simulator.scene import load_scene
@@ -111,9 +120,14 @@ def make_scene(
         seed=run.seed if seed is None else int(seed),
         duration=run.duration if duration is None else float(duration),
         transient=run.transient if transient is None else float(transient),
+        rtol=run.rtol if rtol is None else float(rtol),
+        atol=run.atol if atol is None else float(atol),
     )
     outputs = dataclasses.replace(scene.outputs, lle=scene.outputs.lle or lle)
-    return dataclasses.replace(scene, run=run, outputs=outputs)
+    initial = scene.initial
+    if amplitude is not None:
+        initial = dataclasses.replace(initial, amplitude=float(amplitude))
+    return dataclasses.replace(scene, run=run, outputs=outputs, initial=initial)
 
 
 def cache_path(cache: Path, scene) -> Path:
@@ -133,7 +147,52 @@ def cache_path(cache: Path, scene) -> Path:
     )
 
 
-def simulate_scene(scene, cache: Path | None):
+class PeerFailure(RuntimeError):
+    """The peer integrator did not produce a finite record."""
+
+
+def simulate_lsoda(scene) -> np.ndarray:
+    """R_AE of ``scene`` integrated by scipy's LSODA (band 7/7, same numba RHS, the scene's
+    rtol/atol) on the simulator's grid (``transient + k dt``, k = 0 ... n - 1): a second
+    method for the evaluation (``--integrator lsoda``), e.g. at the loose tolerances of the
+    paper's MATLAB solver, where the signal may depend on the method's own error."""
+    from scipy.integrate import solve_ivp
+
+    from simulator import terms
+    from simulator.run import build_problem
+
+    prob, _ = build_problem(scene)
+    r = scene.run
+    n = int(round(r.duration / r.dt))
+    grid = r.transient + r.dt * np.arange(n)
+
+    def f(t, y):
+        out = np.empty_like(y)
+        terms.rhs(prob.kind, prob.p, prob.ip, y, out)
+        return out
+
+    out = np.empty(n)
+    # in chunks of 10 000 samples: the dense solution of a 5000-unit record would be ~1 GB
+    y, t = prob.y0, 0.0
+    for a in range(0, n, 10_000):
+        g = grid[a : a + 10_000]
+        sol = solve_ivp(
+            f, (t, g[-1]), y, method="LSODA", lband=prob.kl, uband=prob.ku,
+            rtol=r.rtol, atol=r.atol, t_eval=g,
+        )  # fmt: skip
+        if sol.status != 0:
+            raise PeerFailure(f"LSODA failed at t = {sol.t[-1]:g}: {sol.message}")
+        bad = ~np.isfinite(sol.y).all(axis=0)
+        if bad.any():
+            # LSODA can accept a step into v <= 0 (outside phi's domain) and carry NaN on
+            raise PeerFailure(f"LSODA returned a non-finite state at t = {g[np.argmax(bad)]:g}")
+        for k in range(g.size):
+            out[a + k] = terms.observe(prob.kind, prob.p, prob.ip, sol.y[:, k])
+        y, t = sol.y[:, -1], g[-1]
+    return out
+
+
+def simulate_scene(scene, cache: Path | None, integrator: str = "ours"):
     """Run (or load from ``cache``) ``scene``. Returns ``(R_AE, dt, equation_lle, seconds)``."""
     from simulator.run import load_result, simulate
 
@@ -141,6 +200,10 @@ def simulate_scene(scene, cache: Path | None):
     if cache is not None:
         cache.mkdir(parents=True, exist_ok=True)
         path = cache_path(cache, scene)
+        if integrator != "ours":
+            path = path.with_name(path.stem + f"_{integrator}.npy")
+            if path.exists():
+                return np.load(path), scene.run.dt, None, 0.0
         if path.exists():
             res = load_result(path)
             return res.R_AE, res.dt, res.lle, 0.0
@@ -156,6 +219,13 @@ def simulate_scene(scene, cache: Path | None):
                 return res.R_AE, res.dt, res.lle, 0.0
             lock.touch()
     t0 = time.perf_counter()
+    if integrator == "lsoda":
+        r_ae = simulate_lsoda(scene)
+        if path is not None:
+            tmp = path.with_name(path.name + ".part.npy")
+            np.save(tmp, r_ae)
+            os.replace(tmp, path)
+        return r_ae, scene.run.dt, None, time.perf_counter() - t0
     try:
         res = simulate(scene, progress=sys.stderr.isatty())
         elapsed = time.perf_counter() - t0
@@ -211,6 +281,8 @@ def evaluate_record(
 
 def summarise(records: list[dict]) -> str:
     """Majority verdict over the stationary records (see the module docstring)."""
+    if not records:
+        return "no record"
     stat = [r["verdict"] for r in records if r["stationary"]]
     if not stat:
         return "non-stationary"
@@ -303,6 +375,30 @@ def main() -> None:
         action="store_true",
         help="ask the simulator for the equations' LLE (slower)",
     )
+    ap.add_argument(
+        "--rtol",
+        type=float,
+        default=None,
+        help="integrator rtol for every preset (default: the preset's, 1e-7)",
+    )
+    ap.add_argument(
+        "--atol",
+        type=float,
+        default=None,
+        help="integrator atol for every preset (default: the preset's, 1e-9)",
+    )
+    ap.add_argument(
+        "--amplitude",
+        type=float,
+        default=None,
+        help="half-width of the initial inhomogeneity of X (default: the preset's, 0.01)",
+    )
+    ap.add_argument(
+        "--integrator",
+        choices=("ours", "lsoda"),
+        default="ours",
+        help="ours (jitted Rodas5P, default) or scipy's LSODA as a second method",
+    )
     ap.add_argument("--only", nargs="*", help="case indices 0-7 or preset names")
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument(
@@ -338,8 +434,15 @@ def main() -> None:
                 duration=dur_of.get(name, a.duration),
                 transient=a.transient,
                 lle=a.equation_lle,
+                rtol=a.rtol,
+                atol=a.atol,
+                amplitude=a.amplitude,
             )
-            r_ae, dt, eq_lle, t_sim = simulate_scene(scene, a.cache)
+            try:
+                r_ae, dt, eq_lle, t_sim = simulate_scene(scene, a.cache, a.integrator)
+            except PeerFailure as exc:
+                print(f"[{i}] {name} seed {scene.run.seed}: no record ({exc})", flush=True)
+                continue
             x = np.asarray(r_ae, dtype=np.float64)
             rec = evaluate_record(
                 x, dt, lle_samples=a.lle_samples, with_lle=a.with_lle, window=a.window

@@ -232,6 +232,27 @@ def test_accepted_trajectory_keeps_v_positive_on_the_paper_case():
     assert res.v_field.min() < 0.05
 
 
+def test_paper_case_at_matlab_default_tolerance_stays_sane():
+    """Visco-elastic case 2(ii) as committed (N = 50) from its stuck start at MATLAB's default
+    tolerances (rtol 1e-3, atol 1e-6; the paper used 'a MATLAB package'). At these
+    tolerances scipy's LSODA on the same RHS returns NaN states from t ~ 45 on while
+    reporting success (benchmarks/eval_classifier.py --integrator lsoda: 22 of 24 evaluation
+    records); ours must stay finite with v > 0 in every sample."""
+    import dataclasses
+
+    from simulator.scene import load_scene
+
+    scene = load_scene("ve_case2ii")
+    scene = dataclasses.replace(
+        scene,
+        run=dataclasses.replace(scene.run, transient=0.0, duration=60.0, rtol=1e-3, atol=1e-6),
+        outputs=dataclasses.replace(scene.outputs, fields=True, field_decimation=1),
+    )
+    res = simulate(scene)
+    assert_sane(res)
+    assert res.v_field.max() > 5.0  # it went through slips (v up to ~20), not only sticking
+
+
 def test_stuck_start_at_tiny_v_never_accepts_v_negative():
     """A stuck start at v = 1e-8 (allowed by the scene validation: 0 < v < 1). For
     X < phi(0+) the exact dynamics drive v to 0 in finite time, where the model (phi with
