@@ -25,6 +25,12 @@ transient, duration, tolerances and a hash of the whole scene (every field that 
 simulator), so a rerun with the same settings only classifies. A run being simulated holds
 ``NAME.lock`` beside it; other evaluation processes wait for it instead of simulating the same
 record twice (a lock left by a killed process must be deleted by hand).
+
+Variations, each changing one thing of the presets: ``--rtol/--atol`` (e.g. MATLAB's defaults
+1e-3/1e-6, the paper's solver), ``--amplitude A`` (half-width of the initial inhomogeneity of
+X, preset 0.01: it selects the attractor in the multistable presets), ``--integrator lsoda``
+(scipy's LSODA on the same RHS instead of ours; a record where it returns a non-finite state
+is reported and left out: "no record").
 """
 
 from __future__ import annotations
