@@ -370,7 +370,9 @@ def lle_tangent(
     Raises
     ------
     aetools.errors.IntegrationError
-        LSODA failed (its message and the time are in the error).
+        LSODA failed (its message and the time are in the error), the tangent vector is not
+        finite, or the peel velocity is <= 0 at some site at an interval end (LSODA does not
+        reject such states; the estimate would come from unphysical equations).
     """
     from scipy.integrate import ode
 
@@ -445,7 +447,17 @@ def lle_tangent(
             if k >= discard:
                 logs.append(math.log(g))
             if peel:
-                min_v = min(min_v, float(np.min(z[2 * 1 :: 2 * nv])))
+                v_now = z[2 * 1 :: 2 * nv]
+                i_min = int(np.argmin(v_now))
+                min_v = min(min_v, float(v_now[i_min]))
+                if not v_now[i_min] > 0.0:
+                    # LSODA has no domain check: past v <= 0 it integrates phi's continuation
+                    raise IntegrationError(
+                        f"LSODA's trajectory reached v = {v_now[i_min]:.3g} <= 0, outside "
+                        "phi's domain (tighten rtol/atol)",
+                        t=t,
+                        where=f"site {i_min}",
+                    )
             if bar is not None:
                 bar.update(1)
     finally:

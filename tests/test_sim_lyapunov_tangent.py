@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 
-from aetools.errors import ParameterError
+from aetools.errors import IntegrationError, ParameterError
 from simulator import terms
 from simulator.integrators.base import Problem, integrate
 from simulator.lyapunov import lle_run, lle_tangent
@@ -97,3 +97,24 @@ def test_k0_case2i_is_not_chaotic_by_both_methods():
     assert tan.logs.size == two.logs.size == 1000
     assert abs(tan.lle) < 0.015 and abs(two.lle) < 0.015
     assert abs(tan.lle - two.lle) < 0.01
+
+
+def test_tangent_never_returns_an_exponent_through_v_negative():
+    """A stuck start at v = 1e-8 with X < phi(0+): the exact dynamics drive v to 0 in finite
+    time, where the model ends (tests/test_hard_cases_sim.py, the same start for Rodas5P).
+    LSODA has no domain check, so the correct outcomes are an IntegrationError with a time and
+    a site, or a run whose velocities stayed positive; an exponent with min_v <= 0 is a silent
+    wrong answer."""
+    from simulator.scene import scene_from_toml
+
+    scene = scene_from_toml(
+        'model = "visco-elastic"\n[parameters]\nN = 6\n[initial]\nv = 1e-8\n'
+        "amplitude = 0.05\n[run]\nduration = 5.0\ntransient = 0.0\ndt = 0.05\n"
+    )
+    prob, _ = build_problem(scene)
+    try:
+        r = lle_tangent(prob, duration=5.0, interval=0.5)
+    except IntegrationError as err:
+        assert err.t is not None
+        return
+    assert r.min_v > 0
