@@ -34,7 +34,6 @@ import time
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
-from scipy.integrate import solve_ivp  # noqa: E402
 from scipy.stats import ks_2samp  # noqa: E402
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
@@ -42,9 +41,9 @@ sys.path.insert(0, os.path.dirname(__file__))
 
 from bench_simulator_step import step_breakdown  # noqa: E402
 from bench_simulator_wp import work_precision  # noqa: E402
+from lsoda_peer import lsoda_r_ae  # noqa: E402
 
 from aetools.events import extract_events  # noqa: E402
-from simulator import terms  # noqa: E402
 from simulator.integrators.base import integrate  # noqa: E402
 from simulator.run import build_problem, simulate  # noqa: E402
 from simulator.scene import load_scene  # noqa: E402
@@ -53,29 +52,6 @@ from simulator.scene import load_scene  # noqa: E402
 def event_sizes(x: np.ndarray) -> np.ndarray:
     """Max-to-min drop sizes, as the analysis computes them."""
     return np.asarray(extract_events(x)["size"], dtype=float)
-
-
-def run_lsoda(prob, y0, t0, grid):
-    def f(t, y):
-        out = np.empty_like(y)
-        terms.rhs(prob.kind, prob.p, prob.ip, y, out)
-        return out
-
-    sol = solve_ivp(
-        f,
-        (t0, grid[-1]),
-        y0,
-        method="LSODA",
-        lband=prob.kl,
-        uband=prob.ku,
-        rtol=prob.rtol,
-        atol=prob.atol,
-        t_eval=grid,
-    )
-    r = np.array(
-        [terms.observe(prob.kind, prob.p, prob.ip, sol.y[:, k]) for k in range(sol.y.shape[1])]
-    )
-    return r, sol.nfev
 
 
 def compare(T: float, rep: int) -> None:
@@ -96,7 +72,7 @@ def compare(T: float, rep: int) -> None:
     ours = sol.obs
     w = time.perf_counter()
     grid = t0 + dt * np.arange(1, n + 1)
-    ref, nfev_ref = run_lsoda(prob, y0, t0, grid)
+    ref, nfev_ref = lsoda_r_ae(prob, y0, t0, grid)
     t_lsoda = time.perf_counter() - w
     t_ours = statistics.median(times)
     print(f"\nVE case 1(i), {T:g} time units, rtol={prob.rtol:g}, atol={prob.atol:g}, N=50")

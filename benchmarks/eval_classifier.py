@@ -53,6 +53,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from lsoda_peer import PeerFailure, lsoda_r_ae  # noqa: E402
+
 from aetools.classify import classify_signal  # noqa: E402
 from aetools.lyapunov import largest_lyapunov_exponent  # noqa: E402
 
@@ -153,49 +155,17 @@ def cache_path(cache: Path, scene) -> Path:
     )
 
 
-class PeerFailure(RuntimeError):
-    """The peer integrator did not produce a finite record."""
-
-
 def simulate_lsoda(scene) -> np.ndarray:
     """R_AE of ``scene`` integrated by scipy's LSODA (band 7/7, same numba RHS, the scene's
     rtol/atol) on the simulator's grid (``transient + k dt``, k = 0 ... n - 1): a second
     method for the evaluation (``--integrator lsoda``), e.g. at the loose tolerances of the
     paper's MATLAB solver, where the signal may depend on the method's own error."""
-    from scipy.integrate import solve_ivp
-
-    from simulator import terms
     from simulator.run import build_problem
 
     prob, _ = build_problem(scene)
     r = scene.run
-    n = int(round(r.duration / r.dt))
-    grid = r.transient + r.dt * np.arange(n)
-
-    def f(t, y):
-        out = np.empty_like(y)
-        terms.rhs(prob.kind, prob.p, prob.ip, y, out)
-        return out
-
-    out = np.empty(n)
-    # in chunks of 10 000 samples: the dense solution of a 5000-unit record would be ~1 GB
-    y, t = prob.y0, 0.0
-    for a in range(0, n, 10_000):
-        g = grid[a : a + 10_000]
-        sol = solve_ivp(
-            f, (t, g[-1]), y, method="LSODA", lband=prob.kl, uband=prob.ku,
-            rtol=r.rtol, atol=r.atol, t_eval=g,
-        )  # fmt: skip
-        if sol.status != 0:
-            raise PeerFailure(f"LSODA failed at t = {sol.t[-1]:g}: {sol.message}")
-        bad = ~np.isfinite(sol.y).all(axis=0)
-        if bad.any():
-            # LSODA can accept a step into v <= 0 (outside phi's domain) and carry NaN on
-            raise PeerFailure(f"LSODA returned a non-finite state at t = {g[np.argmax(bad)]:g}")
-        for k in range(g.size):
-            out[a + k] = terms.observe(prob.kind, prob.p, prob.ip, sol.y[:, k])
-        y, t = sol.y[:, -1], g[-1]
-    return out
+    grid = r.transient + r.dt * np.arange(int(round(r.duration / r.dt)))
+    return lsoda_r_ae(prob, prob.y0, 0.0, grid, chunk=10_000)[0]
 
 
 def simulate_scene(scene, cache: Path | None, integrator: str = "ours"):

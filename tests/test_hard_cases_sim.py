@@ -8,6 +8,7 @@ Each test asserts a finite, correct result or a clear error (``IntegrationError`
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import warnings
 
@@ -20,7 +21,7 @@ from simulator import terms
 from simulator.integrators.base import integrate
 from simulator.model import V_TINY, VS_MIN, dphi, phi
 from simulator.run import SimulationResult, build_problem, simulate
-from simulator.scene import scene_from_toml
+from simulator.scene import load_scene, scene_from_toml
 
 BASE = """
 model = "visco-elastic"
@@ -238,10 +239,6 @@ def test_paper_case_at_matlab_default_tolerance_stays_sane():
     tolerances scipy's LSODA on the same RHS returns NaN states from t ~ 45 on while
     reporting success (benchmarks/eval_classifier.py --integrator lsoda: 22 of 24 evaluation
     records); ours must stay finite with v > 0 in every sample."""
-    import dataclasses
-
-    from simulator.scene import load_scene
-
     scene = load_scene("ve_case2ii")
     scene = dataclasses.replace(
         scene,
