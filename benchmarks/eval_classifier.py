@@ -28,7 +28,7 @@ record twice (a lock left by a killed process must be deleted by hand).
 
 Variations, each changing one thing of the presets: ``--rtol/--atol`` (e.g. MATLAB's defaults
 1e-3/1e-6, the paper's solver), ``--amplitude A`` (half-width of the initial inhomogeneity of
-X, preset 0.01: it selects the attractor in the multistable presets), ``--integrator lsoda``
+X, preset 1e-3: it selects the attractor in the multistable presets), ``--integrator lsoda``
 (scipy's LSODA on the same RHS instead of ours; a record where it returns a non-finite state
 is reported and left out: "no record").
 """
@@ -270,8 +270,35 @@ def _f(v, fmt=".2f") -> str:
     return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, fmt)
 
 
+def _median(records: list[dict], key: str) -> float | None:
+    vals = [r["features"][key] for r in records if r["features"].get(key) is not None]
+    vals = [v for v in vals if math.isfinite(v)]
+    return float(np.median(vals)) if vals else None
+
+
+def print_compact_markdown(presets: list[dict]) -> None:
+    """One row per preset: the verdict of every seed, the summary and median features."""
+    print()
+    print(
+        "| preset | paper | verdicts by seed (`*` not stationary) | stationary | summary "
+        "| median q | median P | median P_env |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for p in presets:
+        recs = p["records"]
+        verdicts = " ".join(r["verdict"] + ("" if r["stationary"] else "*") for r in recs)
+        n_stat = sum(r["stationary"] for r in recs)
+        summary = f"**{p['summary']}**" if p["summary"] == p["paper_type"] else p["summary"]
+        print(
+            f"| {p['preset']} | {p['paper_type']} | {verdicts} | {n_stat} of {len(recs)} "
+            f"| {summary} | {_f(_median(recs, 'quiescent_fraction'))} "
+            f"| {_f(_median(recs, 'periodicity'))} | {_f(_median(recs, 'envelope_periodicity'))} |"
+        )
+
+
 def print_markdown(presets: list[dict], agree: int) -> None:
-    """The per-record table, the confusion table and the count, as Markdown."""
+    """The compact and the per-record table, the confusion table and the count, as Markdown."""
+    print_compact_markdown(presets)
     print()
     print(
         "| preset | paper | seed | verdict (conf.) | halves | quarters | q | P (period) "
@@ -367,7 +394,7 @@ def main() -> None:
         "--amplitude",
         type=float,
         default=None,
-        help="half-width of the initial inhomogeneity of X (default: the preset's, 0.01)",
+        help="half-width of the initial inhomogeneity of X (default: the preset's, 1e-3)",
     )
     ap.add_argument(
         "--integrator",

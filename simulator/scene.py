@@ -83,12 +83,15 @@ class Initial:
 
     v : scaled velocity on the left branch (0 < v < 1) at every site.
     X : displacement; ``None`` means phi(v) (force balance at rest).
-    amplitude : half-width of the seeded uniform spatial inhomogeneity added to X.
+    amplitude : half-width of the seeded uniform spatial inhomogeneity added to X. The
+        paper only says "small"; it selects the attractor in multistable cases. 1e-3 is in
+        the small-inhomogeneity limit for the Table I cases (the seeds' verdicts agree with
+        those from 1e-4; from 1e-2 they do not): ``docs/classifier.md``.
     """
 
     v: float = 0.5
     X: float | None = None
-    amplitude: float = 0.01
+    amplitude: float = 1e-3
 
 
 @dataclass
