@@ -33,6 +33,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from eval_classifier import CASES, make_scene, preset_for, simulate_scene  # noqa: E402
 
 from aetools.classify import classify_signal  # noqa: E402
+from simulator.scene import load_scene  # noqa: E402
 
 CUTS = (0.0, 1000.0, 2500.0)
 #: seeds of the documented run (docs/classifier.md, Protocol C)
@@ -52,7 +53,7 @@ def tail_verdict(x: np.ndarray, dt: float) -> tuple[str, float | None]:
     """Verdict of the first stationary tail of ``x`` after ``CUTS`` and its cut (None: ns)."""
     for c in CUTS:
         cl = classify_signal(x[int(round(c / dt)) :], dt=dt, check_halves=True)
-        if cl.halves is not None and all(h == cl.type for h in cl.halves):
+        if cl.stationary:
             return cl.type, c
     return "ns", None
 
@@ -121,7 +122,7 @@ def main() -> None:
             tests.append((m, fisher_exact(table)[1]))
         all_ok &= all(p >= 0.05 for _, p in tests)
         n_stat = [sum(1 for _, c in va if c is not None and c <= cut) for cut in CUTS]
-        base = make_scene(name, seed=None, duration=None, transient=tr, lle=False).run.transient
+        base = load_scene(name).run.transient if tr is None else tr
         enough = [base + cut for cut, n in zip(CUTS, n_stat, strict=True) if n >= 0.8 * len(va)]
         need = f"{enough[0]:g}" if enough else "-"
         print(
