@@ -36,6 +36,40 @@ def _peak_rss_mb() -> float:
     return kb / 1024.0 if sys.platform != "darwin" else kb / 2**20
 
 
+# glibc's mallopt parameters (malloc.h) and the largest values its dynamic threshold reaches on
+# 64-bit systems (DEFAULT_MMAP_THRESHOLD_MAX; the trim threshold follows at twice it)
+_M_TRIM_THRESHOLD = -1
+_M_MMAP_THRESHOLD = -3
+_MMAP_THRESHOLD_MAX = 32 * 2**20
+
+
+def tune_malloc() -> bool:
+    """Give glibc's allocator back the thresholds it would reach by itself.
+
+    dask's nanny starts every worker with ``MALLOC_TRIM_THRESHOLD_=65536`` (its
+    ``distributed.nanny.pre-spawn-environ``, so that idle workers return memory to the
+    system). Setting any malloc threshold switches off glibc's dynamic mmap threshold
+    (mallopt(3)), so every array above 128 KiB is then mapped and unmapped afresh and its
+    pages faulted in again: the analysis of a point ran 20 % slower in such a process
+    (1.66 -> 2.01 s per point, docs/sweeps.md "Speed"). Setting the mmap threshold to the
+    dynamic maximum (32 MiB) and the trim threshold to twice it restores the steady state of
+    a process started without the variable. Returns False where there is no glibc.
+    """
+    import ctypes
+    import ctypes.util
+
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        mallopt = libc.mallopt
+    except (OSError, AttributeError):
+        return False
+    ok = mallopt(_M_MMAP_THRESHOLD, _MMAP_THRESHOLD_MAX) == 1
+    ok &= mallopt(_M_TRIM_THRESHOLD, 2 * _MMAP_THRESHOLD_MAX) == 1
+    return bool(ok)
+
+
 def warm_up(scenes: list[Any], analysis: dict[str, Any]) -> float:
     """Compile (or load from the numba cache) everything a point of ``scenes`` runs.
 
@@ -71,7 +105,8 @@ class SweepWorkerSetup(WorkerPlugin):
     Registered with :meth:`distributed.Client.register_plugin`, it runs on every worker of the
     cluster, including those that join later or that a nanny restarts after a crash, so the
     compile (or cache-load) cost is paid once per worker, not once per point. The warm-up runs
-    in the worker's thread pool, not on its event loop, so heartbeats go on meanwhile.
+    in the worker's thread pool, not on its event loop, so heartbeats go on meanwhile. It
+    first resets the allocator thresholds that dask's nanny sets (:func:`tune_malloc`).
     """
 
     def __init__(
@@ -94,6 +129,8 @@ class SweepWorkerSetup(WorkerPlugin):
             # a local cluster's workers share the terminal's process group: Ctrl-C is the
             # client's to handle (it cancels the points in flight and closes the cluster)
             signal.signal(signal.SIGINT, signal.SIG_IGN)
+        if not tune_malloc():
+            log.info("worker %s: malloc thresholds left as they are", worker.address)
         loop = asyncio.get_running_loop()
         self.seconds = await loop.run_in_executor(None, warm_up, self.scenes, self.analysis)
         log.info("worker %s warmed up in %.1f s", worker.address, self.seconds)
