@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import importlib
+import importlib.util
 import json
 import logging
 import sys
@@ -31,6 +32,61 @@ LAZY_COMMANDS = {
     "sweep": ("aetools.sweep.cli", "sweep_command"),
 }
 
+#: What ``aetools --help`` lists for them without importing them: the first paragraph of their
+#: docstrings (tests/test_cli_lazy.py checks the listing is the one of the imported commands).
+LAZY_HELP = {
+    "simulate": "Simulate the peel-front model for SCENE_OR_PRESET (a preset name or a TOML file).",
+    "scenes": "List the packaged scene presets with one-line descriptions.",
+    "sweep": "Simulate and analyse every point of SWEEP_FILE (a sweep TOML or a packaged name, "
+    "e.g. ``table1``) on dask.distributed, one Parquet row per point in OUT/points.",
+}
+
+#: Packages a lazy command imports only while it runs, checked before it starts (a sweep would
+#: otherwise fail at its first Parquet row): (import name, pip requirement of pyproject.toml).
+LAZY_NEEDS = {
+    "sweep": (("distributed", "dask[distributed]>=2024.8"), ("pyarrow", "pyarrow>=15")),
+}
+
+
+def _installed(module: str) -> bool:
+    """Whether ``module`` can be imported, without importing it."""
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):  # a parent package missing, or a broken module entry
+        return False
+
+
+def _lazy_command(name: str) -> click.Command:
+    """Import a command of :data:`LAZY_COMMANDS`.
+
+    A dependency that is not installed is one line and exit code 2; any other failure to
+    import our own module (a missing ``aetools``/``simulator`` module, a bad name, an
+    AttributeError) is a bug and propagates.
+    """
+    needs = LAZY_NEEDS.get(name, ())
+    missing = [req for module, req in needs if not _installed(module)]
+    if missing:
+        listed = " and ".join(req.partition(">")[0] for _, req in needs)
+        fail(
+            f"'aetools {name}' needs {listed}; not installed: "
+            + ", ".join(req.partition(">")[0] for req in missing)
+            + " (pip install "
+            + " ".join(f"'{req}'" for req in missing)
+            + ")"
+        )
+    mod, attr = LAZY_COMMANDS[name]
+    try:
+        module = importlib.import_module(mod)
+    except ModuleNotFoundError as exc:
+        top = (exc.name or "").partition(".")[0]
+        if top in ("", "aetools", "simulator"):
+            raise
+        fail(
+            f"'aetools {name}' needs the Python package {top!r}, which is not installed "
+            "(a dependency of aetools: pip install -e . installs them all)"
+        )
+    return getattr(module, attr)
+
 
 class _LazyGroup(click.Group):
     def list_commands(self, ctx: click.Context) -> list[str]:
@@ -38,12 +94,14 @@ class _LazyGroup(click.Group):
 
     def get_command(self, ctx: click.Context, name: str) -> click.Command | None:
         if name in LAZY_COMMANDS:
-            mod, attr = LAZY_COMMANDS[name]
-            try:
-                return getattr(importlib.import_module(mod), attr)
-            except (ImportError, AttributeError):
-                return None
+            return _lazy_command(name)
         return super().get_command(ctx, name)
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        # The listing shows the lazy commands from LAZY_HELP: importing them would cost
+        # seconds (numba, the sweep engine) and fail for a missing dependency.
+        stubs = {n: click.Command(n, help=LAZY_HELP[n]) for n in LAZY_COMMANDS}
+        click.Group(commands={**self.commands, **stubs}).format_commands(ctx, formatter)
 
 
 def fail(message: str, code: int = EXIT_BAD_INPUT) -> None:
