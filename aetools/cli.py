@@ -327,6 +327,12 @@ def analyze(
     outs = [o for o in (json_out, events_out, plot_out, hits_out) if o is not None]
     if len({o.resolve() for o in outs}) < len(outs):
         raise ParameterError("--json, --events, --plot and --hits must be different files")
+    waveform_options = _given_waveform_options(click.get_current_context())
+    if waveform_options and signal_kind == "energy":
+        raise ParameterError(
+            f"{', '.join(waveform_options)}: only for a raw waveform, and --signal-kind energy "
+            "takes the energy path"
+        )
     thr_v, thr_db = parse_threshold(threshold)
     result = run_analysis(
         file,
@@ -354,6 +360,7 @@ def analyze(
         threshold_db=thr_db,
         preamp_gain_db=preamp_gain,
         scale=scale,
+        waveform_options=waveform_options,
     )
     kind = result.signal_kind or {}
     if kind.get("kind") == "waveform":
@@ -376,6 +383,26 @@ def analyze(
 
         written = plot_analysis(result, plot_out)
         _report_written(plot_out, None, written)
+
+
+#: ``analyze``'s options of the waveform path (parameter name, flag): refused for an energy
+#: input before the analysis starts (``--hits`` would otherwise fail after it).
+WAVEFORM_OPTIONS = (
+    ("hits_out", "--hits"),
+    ("envelope", "--envelope"),
+    ("envelope_method", "--envelope-method"),
+    ("threshold", "--threshold"),
+    ("preamp_gain", "--preamp-gain"),
+    ("scale", "--scale"),
+)
+
+
+def _given_waveform_options(ctx: click.Context) -> list[str]:
+    """The waveform-only options the user gave (on the command line), not their defaults."""
+    from click.core import ParameterSource
+
+    given = (ParameterSource.COMMANDLINE, ParameterSource.ENVIRONMENT)
+    return [flag for name, flag in WAVEFORM_OPTIONS if ctx.get_parameter_source(name) in given]
 
 
 def _report_written(

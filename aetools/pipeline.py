@@ -12,7 +12,7 @@ import logging
 import os
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, Literal
 
 import numpy as np
@@ -105,11 +105,23 @@ STAGES: list[tuple[str, str, Callable[[AnalysisResult, dict[str, Any]], None]]] 
 DEFAULT_ENVELOPE_WINDOW = 100e-6
 
 
-def _check_kind(signal: Signal, signal_kind: str, envelope: float | None) -> tuple[Any, None]:
+def _check_kind(
+    signal: Signal, signal_kind: str, envelope: float | None, waveform_options: Sequence[str] = ()
+) -> tuple[Any, None]:
     from aetools.hits.kind import signal_kind as classify_kind
 
     kind = classify_kind(signal, force=None if signal_kind == "auto" else signal_kind)
     log.info("%s", kind.describe())
+    if waveform_options and not kind.is_waveform:
+        raise ParameterError(
+            f"{', '.join(waveform_options)}: only for a raw waveform; the input is "
+            f"{kind.describe().removeprefix('input: ')}"
+            + (
+                "; force the waveform path with signal_kind='waveform' (--signal-kind waveform)"
+                if not kind.forced
+                else ""
+            )
+        )
     if envelope is not None and not kind.is_waveform:
         raise ParameterError(
             f"an envelope applies to a waveform; {kind.describe().removeprefix('input: ')}"
@@ -180,6 +192,7 @@ def analyze(
     threshold_db: float | None = None,
     preamp_gain_db: float = 0.0,
     scale: float | None = None,
+    waveform_options: Sequence[str] = (),
 ) -> AnalysisResult:
     """Analyse a recorded or simulated AE signal, as ``aetools analyze`` does.
 
@@ -237,6 +250,10 @@ def analyze(
         gain, and
         volts per sample unit (see :func:`aetools.hits.detect_hits`; default threshold:
         ``aetools.hits.detect.DEFAULT_THRESHOLD_SIGMAS`` x the robust noise RMS).
+    waveform_options
+        Names of the caller's options that apply to the waveform path only (the CLI passes
+        ``--hits``, ``--envelope``, ... when given): an input that takes the energy path raises
+        :class:`~aetools.errors.ParameterError` naming them, before its events are extracted.
 
     Returns
     -------
@@ -278,7 +295,7 @@ def analyze(
         )
     timings["load"] = time.perf_counter() - t
 
-    kind, hits = _check_kind(signal, signal_kind, envelope)
+    kind, hits = _check_kind(signal, signal_kind, envelope, waveform_options)
     if kind.is_waveform:
         t = time.perf_counter()
         signal, hits, wave_drop = _waveform_path(
@@ -294,9 +311,9 @@ def analyze(
         timings["waveform"] = time.perf_counter() - t
         if min_drop is None:
             min_drop = wave_drop
-    elif threshold is not None or threshold_db is not None or scale is not None:
+    elif threshold is not None or threshold_db is not None or scale is not None or preamp_gain_db:
         raise ParameterError(
-            "threshold and scale apply to the waveform path; this input is "
+            "threshold, preamp_gain_db and scale apply to the waveform path; this input is "
             f"{kind.describe().removeprefix('input: ')}"
         )
     drop_estimate = None

@@ -1,5 +1,6 @@
-"""The command line's lazy commands: a missing dependency is one line (exit 2), a bug in our own
-module a real error, ``--help`` imports nothing."""
+"""The command line's lazy commands and its refusals before work: a missing dependency is one
+line (exit 2), a bug in our own module a real error, ``--help`` imports nothing; waveform-only
+options on an energy input fail before the analysis."""
 
 from __future__ import annotations
 
@@ -11,10 +12,13 @@ import click
 import pytest
 from click.testing import CliRunner
 
+import aetools
 import aetools.cli as cli
 from aetools.cli import main
+from aetools.errors import ParameterError
 
 ROOT = Path(__file__).resolve().parents[1]
+SAMPLES = ROOT / "data" / "samples"
 
 
 def invoke(*args):
@@ -100,3 +104,66 @@ def test_bug_in_our_module_is_a_real_error(monkeypatch, tmp_path, module, body, 
 def test_unknown_command_is_still_unknown():
     r = invoke("nosuch")
     assert r.exit_code == 2 and "No such command 'nosuch'" in r.output
+
+
+# -- waveform-only options of ``analyze`` on an energy input -------------------------------
+
+
+def _no_events(*args, **kwargs):
+    raise AssertionError("the analysis started")
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--hits", "h.csv"],
+        ["--envelope", "200us"],
+        ["--envelope-method", "hilbert"],
+        ["--threshold", "45"],
+        ["--preamp-gain", "40"],
+        ["--scale", "1e-3"],
+        ["--hits", "h.csv", "--preamp-gain", "40"],
+    ],
+)
+def test_waveform_options_on_energy_input_fail_before_the_analysis(monkeypatch, tmp_path, args):
+    monkeypatch.setattr("aetools.pipeline.extract_events", _no_events)
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "r.json"
+    r = invoke("analyze", SAMPLES / "synthetic.csv", "--json", out, *args)
+    assert r.exit_code == 2, r.output
+    (line,) = r.output.strip().splitlines()
+    flags = ", ".join(a for a in args if a.startswith("--"))
+    assert line.startswith(f"aetools: error: {flags}: only for a raw waveform; the input is an")
+    assert line.endswith("(--signal-kind waveform)")
+    assert not out.exists() and not (tmp_path / "h.csv").exists()
+
+
+def test_waveform_options_with_forced_energy_fail_before_loading(monkeypatch, tmp_path):
+    def no_analysis(*args, **kwargs):
+        raise AssertionError("the input was loaded")
+
+    monkeypatch.setattr("aetools.pipeline.analyze", no_analysis)
+    wave = SAMPLES / "synthetic_ae.wav"
+    r = invoke("analyze", wave, "--signal-kind", "energy", "--hits", tmp_path / "h.csv")
+    assert r.exit_code == 2
+    assert r.output == (
+        "aetools: error: --hits: only for a raw waveform, and --signal-kind energy takes the "
+        "energy path\n"
+    )
+
+
+def test_hits_of_a_waveform_input_still_written(tmp_path):
+    out = tmp_path / "h.csv"
+    r = invoke(
+        "analyze", SAMPLES / "synthetic_ae.wav", "--hits", out, "--no-fits", "--no-lle", "-q"
+    )
+    assert r.exit_code == 0, r.output
+    assert out.exists() and f"wrote {out}" in r.output
+
+
+def test_library_refuses_a_preamp_gain_on_an_energy_input(monkeypatch):
+    monkeypatch.setattr("aetools.pipeline.extract_events", _no_events)
+    with pytest.raises(ParameterError, match="preamp_gain_db and scale apply to the waveform"):
+        aetools.analyze(SAMPLES / "synthetic.csv", preamp_gain_db=40.0)
+    with pytest.raises(ParameterError, match="^--hits: only for a raw waveform"):
+        aetools.analyze(SAMPLES / "synthetic.csv", waveform_options=["--hits"])
