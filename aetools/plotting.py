@@ -310,11 +310,24 @@ def _has_plateau(ex: dict) -> bool:
     return any(((ex.get(k) or {}).get("law") or {}).get("plateau") for k in ("size", "duration"))
 
 
-def analysis_figure(d: dict[str, Any]) -> Any:
+def _record_title(sig: dict[str, Any]) -> str:
+    """The figure's name of what was analysed: the file name, else "array of N samples" (the
+    waveform's N on the waveform path, whose ``signal`` is the envelope)."""
+    src = sig.get("source") or {}
+    if src.get("path"):
+        return Path(str(src["path"])).name
+    n = src.get("waveform_n_samples", sig.get("n_samples"))
+    what = "waveform array" if src.get("format") == "envelope" else "array"
+    return f"{what} of {n} samples" if n is not None else what
+
+
+def analysis_figure(d: dict[str, Any], title: str | None = None) -> Any:
     """The analysis figure of a JSON document (``AnalysisResult.to_dict()``), not saved.
 
     Panels (``Axes.get_label()``): ``record`` (the whole signal as a min/max envelope),
     ``zoom`` (its first samples), ``D(dR)``, ``D(T)``, ``<T>_c`` and, when computed, ``LLE``.
+    The title (``fig._suptitle``) is ``title``, by default the input's file name or, for an
+    array, "array of N samples"; the AE type follows when classified.
     """
     plt = _pyplot()
     ex = d.get("exponents") or {}
@@ -364,7 +377,7 @@ def analysis_figure(d: dict[str, Any]) -> Any:
         _draw_plateau(row[1], ex.get("duration"), "beta", "T")
         if len(row) > 2:
             _draw_plateau_map(row[2], ex.get("size"), "alpha", "dR")
-    title = Path(str(d["signal"]["source"].get("path", "array"))).name
+    title = _record_title(d["signal"]) if title is None else title
     cls = d.get("classification")
     if cls:
         title += f"  -  AE type {cls.get('type')} (confidence {cls.get('confidence', 0):.2f})"
@@ -373,21 +386,25 @@ def analysis_figure(d: dict[str, Any]) -> Any:
     return fig
 
 
-def plot_analysis_dict(d: dict[str, Any], out: str | os.PathLike[str]) -> Path:
+def plot_analysis_dict(
+    d: dict[str, Any], out: str | os.PathLike[str], title: str | None = None
+) -> Path:
     """Draw the analysis figure from a JSON document (``AnalysisResult.to_dict()``); returns
-    the path written (elsewhere when ``out`` could not be written, see ``_atomic``)."""
+    the path written (elsewhere when ``out`` could not be written, see ``_atomic``).
+    ``title``: see :func:`analysis_figure`."""
     out = Path(out)
     _check_suffix(out)
     plt = _pyplot()
-    fig = analysis_figure(d)
+    fig = analysis_figure(d, title=title)
     written = _save(fig, out)
     plt.close(fig)
     return written
 
 
-def plot_analysis(result: Any, out: str | os.PathLike[str]) -> Path:
-    """Draw the analysis figure of an :class:`~aetools.result.AnalysisResult`."""
-    return plot_analysis_dict(result.to_dict(), out)
+def plot_analysis(result: Any, out: str | os.PathLike[str], title: str | None = None) -> Path:
+    """Draw the analysis figure of an :class:`~aetools.result.AnalysisResult` (``title``: by
+    default the input's file name, or "array of N samples")."""
+    return plot_analysis_dict(result.to_dict(), out, title=title)
 
 
 def plot_simulation_npz(path: str | os.PathLike[str], out: str | os.PathLike[str]) -> Path:

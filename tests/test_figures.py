@@ -130,3 +130,29 @@ def test_no_overlapping_tick_labels_when_a_range_spans_less_than_a_decade(sample
         ax = _axes(fig, panel)
         assert _overlapping_tick_labels(ax) == 0, panel
     plt.close(fig)
+
+
+def test_title_names_the_input():
+    """An array has no file name: the title said "None"."""
+    import matplotlib.pyplot as plt
+
+    x = np.abs(np.cumsum(np.random.default_rng(3).standard_normal(3000)))
+    d = aetools.analyze(x, fits=False, lyapunov=False, classify=False).to_dict()
+    for title, kw in [
+        ("array of 3000 samples", {}),
+        ("run 7", {"title": "run 7"}),
+    ]:
+        fig = analysis_figure(d, **kw)
+        assert fig._suptitle.get_text() == title
+        plt.close(fig)
+    wave = aetools.hits.synthetic_ae(0.02, seed=5)
+    w = aetools.analyze(wave.values, fs=wave.fs, fits=False, lyapunov=False, classify=False)
+    assert w.signal_kind["kind"] == "waveform"
+    fig = analysis_figure(w.to_dict())
+    assert fig._suptitle.get_text() == f"waveform array of {wave.values.size} samples"
+    plt.close(fig)
+    d_file = copy.deepcopy(d)
+    d_file["signal"]["source"]["path"] = str(SAMPLE)
+    fig = analysis_figure(d_file)
+    assert fig._suptitle.get_text() == "synthetic.csv"
+    plt.close(fig)
