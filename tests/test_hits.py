@@ -189,8 +189,9 @@ def test_no_hits_is_an_answer():
 
 
 def test_noise_estimate_ignores_the_bursts():
-    """The bundled-sample parameters: burst tails fill ~1/4 of the time; the block-quartile
-    estimate stays within 3 % of the generator's noise RMS (a MAD was ~12 % high)."""
+    """The first bundled sample's parameters (80 ms at 2 MHz, 1000/s): burst tails fill ~1/4
+    of the time; the block-quartile estimate stays within 3 % of the generator's noise RMS (a
+    MAD was ~12 % high). The current sample: tests/test_waveform.py."""
     from aetools.hits import estimate_noise_rms
 
     for seed in (13, 14):

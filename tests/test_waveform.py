@@ -96,14 +96,88 @@ def test_analyze_bad_combinations(wave):
         aetools.analyze(wave.values, fits=False, lyapunov=False)
 
 
+def _sample_generator():
+    """``data/samples/make_synthetic_ae.py`` as a module (its ``PARAMS`` made the sample)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "make_synthetic_ae", SAMPLES / "make_synthetic_ae.py"
+    )
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_bundled_sample_matches_its_truth():
+    """The bundled recording is its generator's output, each burst is one hit at the default
+    settings (6 x noise RMS, metals timing), and its catalogue statistics are determinable and
+    recover the generator's laws (b = 1, energy exponent 1.5, amplitude exponent 1 + b = 2).
+
+    Tolerances: the first crossing is at most 3 samples (3 us, under half a 150 kHz period)
+    after the onset and the AIC pick within 3 us of it; a hit's peak differs from the clean
+    burst's sampled peak by at most the largest noise sample in the hit (< 5 noise RMS for the
+    ~5e4 samples of all hits); the hit energy from the clean burst's energy over the hit's
+    samples by the noise terms (< 4 of their SD); exponents within 3 SE of the truth."""
+    import scipy.io.wavfile
+
+    from aetools.hits.catalogue import catalogue_statistics
+
+    gen = synthetic_ae(**_sample_generator().PARAMS)
+    fs, x = scipy.io.wavfile.read(WAVE)
+    assert fs == gen.fs and x.dtype == np.float32
+    np.testing.assert_array_equal(x, gen.values.astype(np.float32))
+    truth = pd.read_csv(SAMPLES / "synthetic_ae_bursts.csv")
+    pd.testing.assert_frame_equal(truth, gen.bursts, check_exact=False, rtol=1e-8)
+
+    h = detect_hits(WAVE)
+    noise = h.attrs["noise_rms"]
+    assert noise == pytest.approx(gen.params["noise_rms"], rel=0.03)
+    assert len(h) == len(truth) >= 150
+    lag = h["time"].to_numpy() - truth["onset"].to_numpy()
+    assert np.all((lag >= 0) & (lag <= 3e-6))
+    assert np.all(np.abs(h["time_aic"] - truth["onset"]) <= 3e-6)
+    assert np.all(np.abs(h["amplitude"] - truth["peak"]) < 5 * noise)
+    clean = gen.features(h["threshold"].iat[0])
+    assert len(clean) == len(h)
+    assert np.all(np.abs(h["i_first"] - clean["i_first"]) <= 1)
+    # Energy over the hit's own samples: clean burst plus noise, sum (u + n)^2 dt, so the
+    # deviation from sum u^2 dt is N sigma^2 dt on average with the SD of 2 sum(u n) + sum n^2.
+    sigma, dt = gen.params["noise_rms"], 1.0 / gen.fs
+    z = []
+    for k in range(len(h)):
+        i0, u = gen.clean_burst(k)
+        a, b = int(h["i_first"].iat[k]) - i0, int(h["i_last"].iat[k]) - i0
+        seg = np.zeros(b - a + 1)
+        lo, hi = max(a, 0), min(b + 1, u.size)
+        seg[lo - a : hi - a] = u[lo:hi]
+        e_clean = np.sum(seg**2) * dt / 1e-14
+        mean = seg.size * sigma**2 * dt / 1e-14
+        sd = np.hypot(2 * sigma * np.sqrt(np.sum(seg**2)), np.sqrt(2 * seg.size) * sigma**2)
+        z.append((h["energy"].iat[k] - e_clean - mean) / (sd * dt / 1e-14))
+    assert np.max(np.abs(z)) < 4.0 and abs(np.mean(z)) < 4.0 / np.sqrt(len(z))
+
+    st = catalogue_statistics(h)
+    b = st.b_value
+    assert isinstance(b["b"], float) and 0 < b["stderr_shi_bolt"] < 0.15
+    assert abs(b["b"] - 1.0) < 3 * b["stderr_shi_bolt"]
+    for q, alpha in (("energy", 1.5), ("amplitude", 2.0)):
+        f = st.distributions[q].fit
+        assert isinstance(f, dict), f
+        assert abs(f["alpha"] - alpha) < 3 * f["stderr"], (q, f["alpha"], f["stderr"])
+    assert not isinstance(st.improved_b["ib"], str)
+    rates = [r["rate"] for r in st.waiting_times["thresholds"]]
+    assert sum(isinstance(r, float) for r in rates) >= 2, rates
+    assert st.afra["n"] == len(h)
+
+
 def test_cli_hits_and_analyze(tmp_path):
     r = CliRunner()
     out = tmp_path / "h.parquet"
     res = r.invoke(main, ["hits", str(WAVE), "--threshold", "45", "--out", str(out)])
     assert res.exit_code == 0, res.output
-    assert "22 above 45.0 dB_AE" in res.output
-    table = pd.read_parquet(out)
     truth = pd.read_csv(SAMPLES / "synthetic_ae_bursts.csv")
+    assert f"{len(truth)} above 45.0 dB_AE" in res.output
+    table = pd.read_parquet(out)
     assert len(table) == len(truth)
     assert np.all(np.abs(table["time_aic"] - truth["onset"]) < 5e-6)
     csv = tmp_path / "h.csv"
@@ -232,7 +306,9 @@ def test_hits_json_and_plot_use_the_catalogue(tmp_path):
     )
     assert res.exit_code == 0, res.output
     doc = json.loads((tmp_path / "h.json").read_text())
-    assert doc["hits"]["count"] == 22
+    assert doc["hits"]["count"] == len(pd.read_csv(SAMPLES / "synthetic_ae_bursts.csv"))
+    assert isinstance(doc["catalogue"]["b_value"]["b"], float)
+    assert (tmp_path / "h.png").stat().st_size > 0 and (tmp_path / "h.pdf").exists()
 
 
 def test_signal_input_keeps_its_channel():
