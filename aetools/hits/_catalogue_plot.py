@@ -5,6 +5,7 @@ Every fitted line is the reported fit, drawn over its fitted range only.
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 from typing import Any
 
@@ -54,7 +55,7 @@ def _density(ax, q: str, st: dict[str, Any]) -> None:
         ax.text(
             0.97,
             0.97,
-            f,
+            textwrap.fill(f, 50),
             fontsize=6,
             ha="right",
             va="top",
@@ -88,9 +89,12 @@ def _vs_xmin(ax, q: str, st: dict[str, Any]) -> None:
     ax.set_xscale("log")
     f = st["fit"]
     if not _nd(f):
-        ax.axhline(f["alpha"], color="C3", lw=1, label="bounded fit")
-        ax.axhspan(f["ci_low"], f["ci_high"], color="C3", alpha=0.12, lw=0)
-    ax.legend(fontsize=7)
+        ax.axhline(
+            f["alpha"], color="C3", lw=1, label=f"bounded fit on [{f['xmin']:.3g}, {f['xmax']:.3g}]"
+        )
+        ax.axhspan(f["ci_low"], f["ci_high"], color="C3", alpha=0.12, lw=0, label="its 95 % CI")
+        ax.axvline(f["xmin"], color="C3", ls=":", lw=1)
+    ax.legend(fontsize=6, loc="lower right")
 
 
 def _fmd(ax, bv: dict[str, Any]) -> None:
@@ -154,7 +158,7 @@ def _waiting(ax_raw, ax_col, wt: dict[str, Any]) -> None:
         if _nd(row.get("rate")):
             continue
         drawn = True
-        lab = f"E >= {row['energy_threshold']:.3g} (n={row['n_hits']})"
+        lab = f"E >= {row['energy_threshold']:.3g} eu (n={row['n_hits']})"
         for ax, key in ((ax_raw, "raw"), (ax_col, "rescaled")):
             c, y = _arr(row[key]["centers"]), _arr(row[key]["density"])
             ok = y > 0
@@ -362,6 +366,7 @@ def _summary(ax, d: dict[str, Any]) -> None:
         + fmt(ba.get("mean_log_ratio"), ba.get("mean_log_ratio_stderr"), ".2f")
     )
     lines += [f"note: {n}" for n in d["notes"]]
+    lines = [textwrap.fill(ln, 62, subsequent_indent="    ") for ln in lines]
     ax.text(
         0.0,
         1.0,
