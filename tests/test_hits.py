@@ -255,6 +255,63 @@ def test_series_log_against_numpy():
     assert np.max(np.abs(y - ref) / np.maximum(np.abs(ref), 1.0)) < 1e-15
 
 
+def test_approximate_log_within_its_bound():
+    """The float32 logarithm that screens the AIC (aetools/hits/_kernel.py) keeps the error
+    bound the exact pick relies on, over normal doubles from float32's tiny to 1e10 and at the
+    mantissa's switch points (sqrt 2 and powers of 2)."""
+    from aetools.hits._kernel import LN_APPROX_ERROR, _ln_approx_into
+
+    rng = np.random.default_rng(1)
+    v = np.exp(rng.uniform(np.log(1.2e-38), np.log(1e10), 1_000_000))
+    e = 2.0 ** np.arange(-120, 30)
+    v = np.concatenate([v, e, np.sqrt(2.0) * e, np.nextafter(np.sqrt(2.0), 0.0) * e])
+    out = np.empty_like(v)
+    _ln_approx_into(v, out, v.size)
+    err = np.max(np.abs(out - np.log(v)))
+    assert err < LN_APPROX_ERROR / 4, err  # measured 1.0e-7; the bound is 1e-6
+
+
+def _aic_pick_exact(la: np.ndarray, ra: np.ndarray, n: int) -> int:
+    from aetools.hits._kernel import _log_inplace
+
+    lla, lra = la[: n - 1].copy(), ra[: n - 1].copy()
+    _log_inplace(lla, n - 1)
+    _log_inplace(lra, n - 1)
+    k = np.arange(n - 1)
+    return int(np.argmin((k + 1.0) * lla + (n - k - 2.0) * lra))
+
+
+@pytest.mark.parametrize("case", ["noise", "onset", "flat", "ties", "short"])
+def test_aic_screening_gives_the_exact_pick(case):
+    """The AIC pick screened by approximate logarithms equals the arg-min of the criterion with
+    every exact logarithm (first index on ties), also where many values are within the bound:
+    a flat criterion (all variances floored) and a criterion with exact ties."""
+    from aetools.hits._kernel import _aic_arg_min
+
+    rng = np.random.default_rng(["noise", "onset", "flat", "ties", "short"].index(case))
+    for _ in range(200):
+        n = 4 if case == "short" else int(rng.integers(20, 400))
+        if case == "flat":
+            la = np.full(n, 1.1754943508222875e-38)
+            ra = la.copy()
+        elif case == "ties":
+            la = np.exp(rng.integers(-3, 3, n).astype(float))
+            ra = la[::-1].copy()
+        else:
+            w = rng.normal(0.0, 1e-5, n)
+            if case == "onset":
+                i0 = int(rng.integers(1, n - 1))
+                w[i0:] += 1e-3 * np.sin(0.5 * np.arange(n - i0)) * rng.uniform(0.01, 1)
+            cs, cq = np.cumsum(w), np.cumsum(w * w)
+            k = np.arange(n - 1)
+            la = np.maximum(cq[:-1] / (k + 1) - (cs[:-1] / (k + 1)) ** 2, 1.17549435e-38)
+            ra = (cq[-1] - cq[:-1]) / (n - k - 1) - ((cs[-1] - cs[:-1]) / (n - k - 1)) ** 2
+            ra = np.maximum(ra, 1.17549435e-38)
+            la, ra = np.append(la, 0.0), np.append(ra, 0.0)
+        wl, wr = np.empty(n), np.empty(n)
+        assert _aic_arg_min(la, ra, n, wl, wr) == _aic_pick_exact(la, ra, n)
+
+
 def test_reflections_and_overlaps_of_the_generator():
     """Reflections are part of each burst's truth; overlapping bursts merge into fewer hits."""
     s = synthetic_ae(0.03, seed=6, noise_rms=0.0, reflection_gain=0.5, reflection_delay=40e-6)

@@ -136,12 +136,138 @@ def _log_inplace(a, n):
         a[i] = 2.0 * t * p + e * _LN2
 
 
+_F1 = np.float32(1.0)
+_F2 = np.float32(2.0)
+_F3 = np.float32(1.0 / 3.0)
+_F5 = np.float32(1.0 / 5.0)
+_F7 = np.float32(1.0 / 7.0)
+_F9 = np.float32(1.0 / 9.0)
+# A bound on |ln~(v) - ln(v)| of _ln_approx_into for positive normal doubles: the float32
+# rounding of the mantissa (2^-24 relative: 6e-8 in the logarithm), of (m - 1) / (m + 1) and of
+# the series (~1e-7 together) and the series cut after s^9 (< 8e-10); tests/test_hits.py
+# measures the error on 10^6 values from 1e-38 to 1e10 against numpy's log.
+LN_APPROX_ERROR = 1e-6
+
+
+@njit(cache=True, nogil=True)
+def _ln_approx_into(a, out, n):
+    """``out[:n] = ln~(a[:n])`` to :data:`LN_APPROX_ERROR` (absolute) for positive normal
+    doubles: the exponent exactly, the mantissa's ``2 atanh(s)`` in float32 to ``s^9`` (twice
+    the vector lanes of :func:`_log_inplace` and half its terms)."""
+    bits = a.view(np.int64)
+    obits = out.view(np.int64)
+    for i in range(n):
+        b = bits[i]
+        e = ((b >> 52) & 0x7FF) - 1023
+        obits[i] = (b & 0xFFFFFFFFFFFFF) | 0x3FF0000000000000
+        x = out[i]
+        big = x > _SQRT2
+        if big:
+            x = 0.5 * x
+            e += 1
+        m = np.float32(x)
+        t = (m - _F1) / (m + _F1)
+        t2 = t * t
+        p = _F9
+        p = p * t2 + _F7
+        p = p * t2 + _F5
+        p = p * t2 + _F3
+        p = p * t2 + _F1
+        out[i] = e * _LN2 + np.float64(_F2 * t * p)
+
+
+@njit(cache=True, nogil=True)
+def _min_of(w, lo, hi):
+    """``min(w[lo:hi])`` for NaN-free ``w`` (inf if empty), in four independent accumulators
+    (numba's ``min`` loop does not vectorise; a minimum does not round, so any order is
+    exact)."""
+    a0 = a1 = a2 = a3 = np.inf
+    k = lo
+    while k + 4 <= hi:
+        v0, v1, v2, v3 = w[k], w[k + 1], w[k + 2], w[k + 3]
+        a0 = v0 if v0 < a0 else a0
+        a1 = v1 if v1 < a1 else a1
+        a2 = v2 if v2 < a2 else a2
+        a3 = v3 if v3 < a3 else a3
+        k += 4
+    while k < hi:
+        v0 = w[k]
+        a0 = v0 if v0 < a0 else a0
+        k += 1
+    a0 = a1 if a1 < a0 else a0
+    a2 = a3 if a3 < a2 else a2
+    return a2 if a2 < a0 else a0
+
+
+@njit(cache=True, nogil=True)
+def _max_of(w, lo, hi):
+    """``max(w[lo:hi])`` for NaN-free ``w`` (-inf if empty), as :func:`_min_of`."""
+    a0 = a1 = a2 = a3 = -np.inf
+    k = lo
+    while k + 4 <= hi:
+        v0, v1, v2, v3 = w[k], w[k + 1], w[k + 2], w[k + 3]
+        a0 = v0 if v0 > a0 else a0
+        a1 = v1 if v1 > a1 else a1
+        a2 = v2 if v2 > a2 else a2
+        a3 = v3 if v3 > a3 else a3
+        k += 4
+    while k < hi:
+        v0 = w[k]
+        a0 = v0 if v0 > a0 else a0
+        k += 1
+    a0 = a1 if a1 > a0 else a0
+    a2 = a3 if a3 > a2 else a2
+    return a2 if a2 > a0 else a0
+
+
+@njit(cache=True, nogil=True)
+def _first_equal(w, lo, hi, m):
+    """The first ``k`` in ``[lo, hi)`` with ``w[k] == m`` (-1: none)."""
+    for k in range(lo, hi):
+        if w[k] == m:
+            return k
+    return -1
+
+
+@njit(cache=True, nogil=True)
+def _aic_arg_min(la, ra, n, wl, wr):
+    """The AIC pick ``argmin_k (k+1) ln la[k] + (n-k-2) ln ra[k]`` over ``k < n - 1`` (its first
+    minimum) with the logarithms of :func:`_log_inplace`, without taking them all: the criterion
+    is first evaluated with :func:`_ln_approx_into` (``wl``, ``wr``: work buffers of ``n``),
+    whose error is at most ``bound = (n - 1) LN_APPROX_ERROR``; only the ``k`` whose
+    approximate value is within ``2 bound`` of the approximate minimum can hold the exact one
+    (any other exceeds it by more than ``bound``), and those few are evaluated exactly, in
+    order. The result is the pick of the exact criterion everywhere."""
+    m = n - 1
+    _ln_approx_into(la, wl, m)
+    _ln_approx_into(ra, wr, m)
+    for k in range(m):
+        wl[k] = (k + 1.0) * wl[k] + (n - k - 2.0) * wr[k]
+    lo = _min_of(wl, 0, m)
+    # rounding of the approximate sums (terms below 1e5) is far inside the bound
+    lim = lo + 2.0 * (m * LN_APPROX_ERROR + 1e-12 * abs(lo))
+    best = np.inf
+    i_best = -1
+    for k in range(m):
+        if wl[k] <= lim:
+            wr[0] = la[k]
+            wr[1] = ra[k]
+            _log_inplace(wr, 2)
+            a = (k + 1.0) * wr[0] + (n - k - 2.0) * wr[1]
+            if a < best:
+                best = a
+                i_best = k
+    return i_best
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
-def _pick(x, lo, hi, zero, scale, er_win, alpha, cs, cq):
+def _pick(x, lo, hi, zero, scale, er_win, alpha, cs, cq, inv):
     """AIC, Hinkley and energy-ratio picks on ``x[lo:hi]`` (view indices), as vallenae's
     ``timepicker`` functions compute them on the same array; -1 where undefined. ``cs`` and
-    ``cq`` are work buffers of at least ``2 (hi - lo)`` samples (cumulative sums, then the
-    AIC's log-variances)."""
+    ``cq`` are work buffers of at least ``3 (hi - lo)`` samples (cumulative sums, the AIC's
+    variances, its work buffers); ``inv[m] = 1.0 / m`` for ``m <= hi - lo`` (the same
+    correctly rounded quotients as dividing in the loop, which then vectorises without
+    divisions)."""
     n = hi - lo
     if n < 3:
         return -1, -1, -1
@@ -160,39 +286,31 @@ def _pick(x, lo, hi, zero, scale, er_win, alpha, cs, cq):
     # the next er_win samples over the last er_win (this one included), rounded to float32 as
     # vallenae stores it; arg-max, the first maximum (np.argmax), zeros at the edges.
     tiny = 1.1754943508222875e-38  # np.finfo(np.float32).tiny
-    # The AIC's left and right log-variances, in the buffers' second halves.
-    la = cs[n:]
-    ra = cq[n:]
+    # The AIC's left and right variances, in the buffers' second thirds.
+    la = cs[n : 2 * n]
+    ra = cq[n : 2 * n]
     for k in range(n - 1):
-        il = 1.0 / (k + 1.0)  # vallenae: (1 / l_len) * l_squaresum - ((1 / l_len) * l_sum)**2
-        ir = 1.0 / (n - k - 1.0)
+        il = inv[k + 1]  # vallenae: (1 / l_len) * l_squaresum - ((1 / l_len) * l_sum)**2
+        ir = inv[n - k - 1]
         la[k] = max(il * cq[k] - (il * cs[k]) ** 2, tiny)
         ra[k] = max(ir * (s2 - cq[k]) - (ir * (s1 - cs[k])) ** 2, tiny)
-    _log_inplace(la, n - 1)
-    _log_inplace(ra, n - 1)
+    i_aic = _aic_arg_min(la, ra, n, cs[2 * n :], cq[2 * n :])
+    # Hinkley and energy ratio: the criterion into a buffer (a loop that vectorises), its
+    # extremum by a vector reduction, then the first index that attains it (np.argmin and
+    # np.argmax's tie rule). Over cs[:n] and ra: neither is read after the AIC.
     trend = s2 / (alpha * n)
-    do_er = n > 2 * er_win and er_win >= 1
-    best_a = np.inf
-    best_h = np.inf
-    best_e = 0.0
-    i_aic = -1
-    i_hink = -1
-    i_er = 0 if do_er else -1
+    hk = cs[:n]
     for k in range(n):
-        h = cq[k] - np.float64(np.float32(k)) * trend
-        if h < best_h:
-            best_h = h
-            i_hink = k
-        if k < n - 1:
-            a = (k + 1.0) * la[k] + (n - k - 2.0) * ra[k]
-            if a < best_a:
-                best_a = a
-                i_aic = k
-        if do_er and er_win <= k < n - er_win:
+        hk[k] = cq[k] - k * trend  # vallenae's float32 index: the same number for k < 2**24
+    i_hink = _first_equal(hk, 0, n, _min_of(hk, 0, n))
+    i_er = -1
+    if n > 2 * er_win and er_win >= 1:
+        er = ra
+        for k in range(er_win, n - er_win):
             r = np.float64(np.float32((cq[k + er_win] - cq[k]) / (cq[k] - cq[k - er_win])))
-            if r > best_e:  # NaN (0/0) never wins
-                best_e = r
-                i_er = k
+            er[k] = r if r == r else 0.0  # NaN (0/0) never wins: as a 0, which never wins either
+        top = _max_of(er, er_win, n - er_win)
+        i_er = _first_equal(er, er_win, n - er_win, top) if top > 0.0 else 0
     return i_aic, i_hink, i_er
 
 
@@ -353,8 +471,11 @@ def scan(
     ms = st[S_MS]
     lock = np.int64(st[S_LOCK])
     floating = float_factor > 0.0
-    cs = np.empty(2 * (pick_pre + pick_post + 1))
-    cq = np.empty(2 * (pick_pre + pick_post + 1))
+    cs = np.empty(3 * (pick_pre + pick_post + 1))
+    cq = np.empty(3 * (pick_pre + pick_post + 1))
+    inv = np.zeros(pick_pre + pick_post + 2)
+    for m in range(1, inv.size):
+        inv[m] = 1.0 / m
     wbuf = np.empty(_BURST)
     # Fixed threshold: the idle scan compares raw samples with the threshold in sample units
     # (slightly widened; a candidate is confirmed in volts, so the result is the exact test's).
@@ -415,16 +536,13 @@ def scan(
             # Noise RMS of the rms_win samples before the hit (not reaching into the last one).
             lo = max(g - rms_win, np.int64(st[S_PREV_END]) + 1, vs)
             if g > lo:
-                q = 0.0
-                for j in range(lo, g):
-                    w = _volts(x, j - vs, zero, scale)
-                    q += w * w
+                q, _ = _sums(x, lo - vs, g - vs, zero, scale)
                 st[S_RMS] = np.sqrt(q / (g - lo))
             else:
                 st[S_RMS] = np.nan
             plo = max(g - pick_pre, vs)
             phi = min(g + pick_post, vs + nv)
-            ia, ih, ie = _pick(x, plo - vs, phi - vs, zero, scale, er_win, alpha, cs, cq)
+            ia, ih, ie = _pick(x, plo - vs, phi - vs, zero, scale, er_win, alpha, cs, cq, inv)
             st[S_AIC] = plo + ia if ia >= 0 else -1.0
             st[S_HINK] = plo + ih if ih >= 0 else -1.0
             st[S_ER] = plo + ie if ie >= 0 else -1.0
