@@ -8,6 +8,7 @@ import dataclasses
 import math
 import os
 import signal
+import sys
 import warnings
 
 import numpy as np
@@ -66,6 +67,11 @@ def sweep_file(tmp_path):
     return path
 
 
+def cluster_client_run(cluster, fn):
+    with distributed.Client(cluster) as client:
+        return list(client.run(fn).values())
+
+
 def _stable(df):
     return df.drop(columns=[c for c in VOLATILE_COLUMNS if c in df]).sort_values("point_key")
 
@@ -88,6 +94,17 @@ def test_four_points_rows_and_rerun(cluster, sweep_file, tmp_path):
     assert df["type"].notna().all() and df["error"].isna().all()
     assert (df["simulate_s"] > 0).all() and df["signal_path"].isna().all()
     assert df["worker"].nunique() == 2  # both workers ran points
+
+    # the nanny starts workers with MALLOC_TRIM_THRESHOLD_ (20 % slower analyses); the
+    # sweep's worker plugin has reset the thresholds on every worker (glibc systems)
+    def _malloc_state():
+        from aetools.sweep import worker
+
+        return os.environ.get("MALLOC_TRIM_THRESHOLD_"), worker.malloc_tuned
+
+    if sys.platform.startswith("linux"):
+        states = cluster_client_run(cluster, _malloc_state)
+        assert all(tuned for _, tuned in states) and len(states) == 2, states
 
     # the engine's row is the one computed in this process from the same scene
     from aetools.pipeline import analyze

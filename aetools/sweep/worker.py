@@ -41,6 +41,7 @@ def _peak_rss_mb() -> float:
 _M_TRIM_THRESHOLD = -1
 _M_MMAP_THRESHOLD = -3
 _MMAP_THRESHOLD_MAX = 32 * 2**20
+malloc_tuned = False  # set in a worker process by tune_malloc
 
 
 def tune_malloc() -> bool:
@@ -65,9 +66,11 @@ def tune_malloc() -> bool:
         mallopt = libc.mallopt
     except (OSError, AttributeError):
         return False
+    global malloc_tuned
     ok = mallopt(_M_MMAP_THRESHOLD, _MMAP_THRESHOLD_MAX) == 1
     ok &= mallopt(_M_TRIM_THRESHOLD, 2 * _MMAP_THRESHOLD_MAX) == 1
-    return bool(ok)
+    malloc_tuned = bool(ok)
+    return malloc_tuned
 
 
 def warm_up(scenes: list[Any], analysis: dict[str, Any]) -> float:
