@@ -574,9 +574,13 @@ def scan(
                 lim = min(last + hdt + 1, stop)
                 j = vs + _first_candidate(x, g - vs, lim - vs, cmp_hi, cmp_lo)
                 if j > g:
-                    q2, q1 = _sums(x, g - vs, j - vs, zero, scale)
-                    esum += q2
-                    ssum += q1
+                    if j < last + hdt + 1 and j < first + max_dur:
+                        # a sample at or past the threshold follows within the HDT: the
+                        # stretch is part of the hit. Otherwise the hit ends at `last` and
+                        # its sums beyond it are never used: not summed.
+                        q2, q1 = _sums(x, g - vs, j - vs, zero, scale)
+                        esum += q2
+                        ssum += q1
                     vprev = _volts(x, j - 1 - vs, zero, scale)
                     g = j
                     if g >= lim:
