@@ -363,7 +363,8 @@ def analyze(
         waveform_options=waveform_options,
     )
     kind = result.signal_kind or {}
-    if kind.get("kind") == "waveform":
+    # the summary's "input:" line says it; without a summary (-q) the notice goes to stderr
+    if kind.get("kind") == "waveform" and quiet:
         from aetools.hits.kind import SignalKind
 
         click.echo(f"aetools: {SignalKind(**kind).describe().removeprefix('input: ')}", err=True)

@@ -185,8 +185,14 @@ def test_cli_hits_and_analyze(tmp_path):
     assert res.exit_code == 0 and len(pd.read_csv(csv)) == len(truth)
     res = r.invoke(main, ["analyze", str(WAVE), "--no-lle", "--no-fits", "--envelope", "200us"])
     assert res.exit_code == 0, res.output
-    assert "signed, zero-mean oscillating waveform" in res.output
+    # said once: in the summary's "input:" line (it was also echoed to stderr before)
+    assert res.output.count("signed, zero-mean oscillating waveform") == 1, res.output
+    assert "  input: a signed, zero-mean" in res.output
     assert "windows of 200 us" in res.output
+    res = r.invoke(main, ["analyze", str(WAVE), "--no-lle", "--no-fits", "-q"])
+    assert res.exit_code == 0, res.output
+    # no summary: the notice alone, on stderr
+    assert res.stdout == "" and res.stderr.count("signed, zero-mean oscillating waveform") == 1
 
 
 def test_cli_no_hits_is_an_answer(tmp_path):
