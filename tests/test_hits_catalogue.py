@@ -113,9 +113,10 @@ def test_energy_and_amplitude_exponents_match_the_generator(poisson_stats):
         ev = st.distributions[q].exponent_vs_xmin
         # the unbounded MLE at the lowest cut-off is the pure power law's exponent too
         assert abs(ev["alpha"][0] - truth) < 3 * ev["stderr"][0]
-    # durations tau ln(A / V_th) are exponential, not a power law: the KS test says so
+    # durations tau ln(A / V_th) are exponential, not a power law: their tail above the CSN
+    # xmin spans half a decade, no power law is reported
     f = st.distributions["duration"].fit
-    assert not f["power_law_plausible"]
+    assert isinstance(f, str) and f.startswith(("not determinable", "no power law")), f
 
 
 def test_poisson_waiting_times_collapse_on_the_exponential(poisson_stats):

@@ -16,6 +16,13 @@ from aetools.plotting import _pyplot
 
 _UNITS = {"energy": "E (eu)", "amplitude": "A (V)", "duration": "D (s)"}
 _SYMBOL = {"energy": "epsilon", "amplitude": "alpha_A", "duration": "tau_D"}
+_LAW = {
+    "cutoff": "exponential cutoff",
+    "broken": "two power laws",
+    "broken_cutoff": "two power laws, cutoff",
+}
+#: The range rule in the legend (JSON ``criterion``, docs/catalogue.md).
+_RULE = "xmin by KS, to the largest event\n(Clauset et al. 2009), unless it bends"
 
 
 def _nd(x: Any) -> bool:
@@ -64,16 +71,22 @@ def _density(ax, q: str, st: dict[str, Any]) -> None:
         )
     else:
         cv = f["curve"]
-        ax.loglog(
-            _arr(cv["x"]),
-            _arr(cv["density"]),
-            "-",
-            color="C3",
-            lw=1.5,
-            label=f"{_SYMBOL[q]} = {f['alpha']:.3f} +/- {f['stderr']:.3f}"
-            + ("" if f.get("power_law_plausible", True) else " (KS rejects)"),
-        )
-    ax.legend(fontsize=7, loc="lower left")
+        if f.get("bends"):
+            pars = ", ".join(
+                f"{_SYMBOL[q] + k[5:] if k.startswith('alpha') else k} = {v:.3g}"
+                for k, v in f["parameters"].items()
+            )
+            lab = f"tail bends ({_LAW[f['law']]}): {pars}"
+        else:
+            lab = f"{_SYMBOL[q]} = {f['alpha']:.3f} +/- {f['stderr']:.3f}, x >= {f['xmin']:.3g}"
+        ax.loglog(_arr(cv["x"]), _arr(cv["density"]), "-", color="C3", lw=1.5, label=lab)
+        ax.axvline(f["xmin"], color="C3", ls=":", lw=1)
+    ax.legend(
+        fontsize=7,
+        loc="lower left",
+        title=None if _nd(f) else _RULE,
+        title_fontsize=6,
+    )
 
 
 def _vs_xmin(ax, q: str, st: dict[str, Any]) -> None:
@@ -89,8 +102,9 @@ def _vs_xmin(ax, q: str, st: dict[str, Any]) -> None:
     ax.set_xscale("log")
     f = st["fit"]
     if not _nd(f):
+        what = "bounded fit below the bend" if f.get("bends") else "CSN fit"
         ax.axhline(
-            f["alpha"], color="C3", lw=1, label=f"bounded fit on [{f['xmin']:.3g}, {f['xmax']:.3g}]"
+            f["alpha"], color="C3", lw=1, label=f"{what} on [{f['xmin']:.3g}, {f['xmax']:.3g}]"
         )
         ax.axhspan(f["ci_low"], f["ci_high"], color="C3", alpha=0.12, lw=0, label="its 95 % CI")
         ax.axvline(f["xmin"], color="C3", ls=":", lw=1)

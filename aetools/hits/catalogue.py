@@ -77,28 +77,13 @@ def _nd(x: Any) -> bool:
 # --------------------------------------------------------------------------------------------
 
 
-def _power_law(
-    x: np.ndarray,
-    xmin: float | None = None,
-    xmax: float | None = None,
-    *,
-    select: bool = False,
-    min_events: int = 50,
-    min_decades: float = 1.0,
-) -> dict[str, Any]:
-    """Fit ``p(x) ~ x^-alpha`` with the fit engine; the only function that calls it.
+def _power_law(x: np.ndarray, xmin: float, xmax: float = np.inf) -> dict[str, Any]:
+    """ML power law ``p(x) ~ x^-alpha`` on ``[xmin, xmax]`` (``xmax = inf``: unbounded,
+    ``alpha = 1 + n / sum log(x / xmin)``) by the fit engine's
+    :func:`~aetools.fits.fit_power_law`. Raises :class:`~aetools.errors.FitError` when the
+    engine cannot fit."""
+    from aetools.fits import fit_power_law
 
-    ``select=True``: the range ``[xmin, xmax]`` is chosen by the engine's
-    :func:`~aetools.fits.select_range` (bounded, minimal KS distance) and the bounded MLE is
-    fitted on it. Otherwise the MLE on the given range (``xmax = inf``: unbounded, alpha > 1).
-    Raises :class:`~aetools.errors.FitError` when the engine cannot fit.
-    """
-    from aetools.fits import fit_power_law, select_range
-
-    ks, criterion = float("nan"), None
-    if select:
-        sel = select_range(x, bounded=True, min_events=min_events, min_decades=min_decades)
-        xmin, xmax, ks, criterion = sel.xmin, sel.xmax, sel.ks, sel.criterion
     f = fit_power_law(x, xmin, xmax)
     return {
         "alpha": float(f.alpha),
@@ -106,9 +91,22 @@ def _power_law(
         "xmin": float(f.xmin),
         "xmax": float(f.xmax),
         "n": int(f.n),
-        "ks": float(ks),
-        "criterion": criterion,
     }
+
+
+def _tail_law(x: np.ndarray, *, min_events: int, seed: int, n_boot: int = 100):
+    """The tail of ``x`` by the fit engine's :func:`~aetools.fits.fit`: the
+    Clauset-Shalizi-Newman unbounded power law (``method="csn"``: ``xmin`` by minimal KS
+    distance over every distinct value with ``>= min_events`` values above), then every
+    candidate law on ``[xmin, max(x)]`` (``method="bounded"``: the nested likelihood-ratio
+    tests power law vs exponential cutoff and vs two power laws, Vuong's test against a
+    lognormal, the bootstrap goodness of fit). Returns ``(csn, bounded)``
+    (:class:`~aetools.fits.DistributionFit`); raises :class:`~aetools.errors.FitError`."""
+    from aetools.fits import fit
+
+    csn = fit(x, method="csn", csn_min_tail=min_events, gof_n_boot=0, seed=seed)
+    bounded = fit(x, xmin=csn.xmin, n_boot=n_boot, seed=seed)
+    return csn, bounded
 
 
 # --------------------------------------------------------------------------------------------
@@ -130,10 +128,13 @@ class DistributionStatistic:
         Log-binned normalised density (``counts / (n * width)``): ``centers``, ``density``,
         ``counts``, ``edges``.
     fit
-        Bounded power-law fit on the range chosen by the fit engine: ``alpha``, ``stderr``,
-        ``ci_low``/``ci_high`` (Wald 95 %: alpha -/+ 1.96 SE), ``xmin``, ``xmax``, ``n``,
-        ``ks``, ``criterion`` and ``curve`` (the fitted density over the fitted range, on the
-        normalisation of ``density``); or "not determinable: ...".
+        The tail law (:func:`distribution_statistic`, ``docs/catalogue.md``): ``law``
+        (``power_law``, or the law that beat it when the tail bends), ``alpha``, ``stderr``,
+        ``ci_low``/``ci_high`` (95 %), ``xmin`` (Clauset-Shalizi-Newman), ``xmax`` (the largest
+        event), ``n``, ``ks``, ``criterion`` (the rule and its source), ``bends``,
+        ``verdict``, ``tests`` (the engine's p-values), ``gof_p`` and ``curve`` (the fitted
+        density over ``[xmin, xmax]``, on the normalisation of ``density``); or "not
+        determinable: ..." / "no power law: ...".
     exponent_vs_xmin
         Unbounded ML exponent ``alpha(xmin) = 1 + n / sum log(x / xmin)`` and its SE
         ``(alpha - 1) / sqrt(n)`` against the lower cut-off (Clauset et al. 2009; Baro et al.
@@ -290,19 +291,94 @@ def _density_dict(x: np.ndarray, bins_per_decade: int) -> dict[str, Any]:
     }
 
 
-def _power_law_curve(alpha: float, xmin: float, xmax: float, weight: float, n_points: int = 60):
-    """Normalised bounded power-law density on ``[xmin, xmax]`` times ``weight`` (the fraction
-    of the data in the range), comparable with :func:`_density_dict`'s density."""
+#: The rule that chooses the fitted range (JSON ``criterion``, the figure, ``docs/catalogue.md``).
+TAIL_CRITERION = (
+    "Clauset-Shalizi-Newman: xmin by minimal KS distance over every distinct value with >= {m} "
+    "hits above, unbounded ML power law from xmin to the largest event (Clauset, Shalizi & "
+    "Newman, SIAM Rev. 51, 661, 2009; as Baro et al., PRL 110, 088702, 2013); the tail "
+    "[xmin, largest event] is tested for a bend by the fit engine: nested likelihood-ratio "
+    "tests with parametric bootstrap, power law vs exponential cutoff and vs two power laws "
+    "(Holm at {level:g}), Vuong's test vs a lognormal, bootstrap KS goodness of fit"
+)
+#: Appended to the criterion when the tail bends.
+BEND_CRITERION = "; the tail bends: the bounded fit of the law that beat the power law is reported"
+
+
+def _unbounded_curve(alpha: float, xmin: float, xmax: float, weight: float, n_points: int = 60):
+    """``weight (alpha - 1) / xmin (x / xmin)^-alpha`` on ``[xmin, xmax]``: the unbounded power
+    law's density times the fraction of the data above ``xmin``, comparable with
+    :func:`_density_dict`'s density."""
     xs = np.geomspace(xmin, xmax, n_points)
-    L = math.log(xmax / xmin)
-    t = (1.0 - alpha) * L
-    # Z = int x^-alpha dx = xmin^(1-alpha) L expm1(t)/t (alpha = 1: Z = xmin^0 L)
-    logz = (
-        (1.0 - alpha) * math.log(xmin)
-        + math.log(L)
-        + (math.log(math.expm1(t) / t) if abs(t) > 1e-12 else 0.0)
+    return {"x": xs, "density": weight * (alpha - 1.0) / xmin * (xs / xmin) ** -alpha}
+
+
+def _single_law_words(tests: dict[str, float]) -> str:
+    words = {"cutoff_p": "an exponential cutoff", "two_stage_p": "a second power law"}
+    bits = [f"{w} p = {tests[k]:.3g}" for k, w in words.items() if k in tests]
+    return "a single power law from xmin to the largest event" + (
+        f" (no extension improves it: {', '.join(bits)})" if bits else ""
     )
-    return {"x": xs, "density": weight * np.exp(-alpha * np.log(xs) - logz)}
+
+
+def _tail_fit(x: np.ndarray, min_events: int, seed: int) -> dict[str, Any] | str:
+    """The ``fit`` of :class:`DistributionStatistic`; the rule: :func:`distribution_statistic`."""
+    n = x.size
+    try:
+        csn, bd = _tail_law(x, min_events=min_events, seed=seed)
+    except FitError as exc:
+        return not_determinable(str(exc))
+    xmax = float(np.max(x))
+    level = bd.settings.get("level", 0.05)
+    criterion = TAIL_CRITERION.format(m=min_events, level=level)
+    where = (
+        f"above the Clauset-Shalizi-Newman xmin = {csn.xmin:.4g} ({csn.n} of {n} hits, up to "
+        f"the largest, {xmax:.4g})"
+    )
+    if not bd.is_power_law:
+        reason = bd.reason or "no law could be fitted"
+        if bd.decades < bd.settings.get("min_decades", 1.0) and bd.law is not None:
+            return not_determinable(f"{where}: {reason}")
+        return f"no power law: {where}: {reason}"
+    tests = {}
+    for first, second, key in (
+        ("power_law", "cutoff", "cutoff_p"),
+        ("power_law", "broken", "two_stage_p"),
+        ("power_law", "lognormal", "lognormal_vuong_p"),
+    ):
+        t = bd.test(first, second)
+        if t is not None:
+            tests[key] = float(t.p_value)
+    out: dict[str, Any] = {
+        "law": bd.chosen,
+        "xmin": float(csn.xmin),
+        "xmax": xmax,
+        "n": int(csn.n),
+        "ks": float(csn.gof_ks),
+        "criterion": criterion,
+        "bends": bd.chosen != "power_law",
+        "verdict": bd.verdict if bd.chosen != "power_law" else _single_law_words(tests),
+        "tests": tests,
+        "gof_ks": float(bd.gof_ks),
+        "gof_p": float(bd.gof_p),
+        "parameters": bd.law.parameters(),
+    }
+    if bd.chosen == "power_law":
+        a, se = csn.exponents["alpha"], csn.stderr["alpha"]
+        out.update(alpha=a, stderr=se, ci_low=a - 1.96 * se, ci_high=a + 1.96 * se)
+        out["parameters"] = {"alpha": a}
+        out["curve"] = _unbounded_curve(a, csn.xmin, xmax, csn.n / n)
+        return out
+    # the tail bends: the exponent below the bend (alpha of the cutoff law, alpha1 of two)
+    key = "alpha" if "alpha" in bd.exponents else "alpha1"
+    a, se = bd.exponents[key], bd.stderr[key]
+    lo, hi = bd.intervals[key]
+    out.update(alpha=a, stderr=se, ci_low=lo, ci_high=hi)
+    out["criterion"] += BEND_CRITERION
+    out["reason"] = f"the tail bends: {bd.verdict}"
+    out["unbounded_power_law"] = {"alpha": csn.exponents["alpha"], "stderr": csn.stderr["alpha"]}
+    xs = np.geomspace(csn.xmin, xmax, 60)
+    out["curve"] = {"x": xs, "density": bd.model_density(xs) / n}
+    return out
 
 
 def distribution_statistic(
@@ -313,9 +389,24 @@ def distribution_statistic(
     min_events: int = 50,
     bins_per_decade: int = 10,
     xmin_per_decade: int = 5,
+    seed: int = 0,
 ) -> DistributionStatistic:
-    """Log-binned density, bounded power-law fit (range by the fit engine) and the exponent
-    against the lower cut-off, for one positive quantity."""
+    """Log-binned density, the tail's power law and the exponent against the lower cut-off, for
+    one positive quantity.
+
+    The range is chosen as the AE-catalogue literature does (Baro et al., PRL 110, 088702,
+    2013; Clauset, Shalizi & Newman, SIAM Rev. 51, 661, 2009): an unbounded power law from a
+    lower cut-off ``xmin`` (minimal KS distance over every distinct value with at least
+    ``min_events`` values above; the fit engine's ``method="csn"``) up to the largest event,
+    exponent ``alpha = 1 + n / sum log(x / xmin)`` with SE ``(alpha - 1) / sqrt(n)``. Unless
+    the tail bends: the fit engine fits every candidate law on ``[xmin, max x]`` and when an
+    exponential cutoff or a second power law wins its nested likelihood-ratio test (parametric
+    bootstrap), that bounded fit is reported (``bends = True``, ``reason``; ``alpha`` the
+    exponent below the bend). A lognormal that beats the power law (Vuong), a rejected
+    goodness of fit or a tail of less than a decade is "no power law" / "not determinable".
+    Values are treated as continuous (hit durations are whole samples: the continuous MLE is
+    accurate above a few samples; Clauset et al. 2009, sec. 3.1).
+    """
     x = np.asarray(x, dtype=float)
     x = x[np.isfinite(x) & (x > 0)]
     n = int(x.size)
@@ -326,18 +417,7 @@ def distribution_statistic(
     if n < min_events:
         r = not_determinable(f"{n} hits, a power-law fit needs at least {min_events}")
         return DistributionStatistic(quantity, unit, n, dens, r, r)
-    try:
-        f = _power_law(x, select=True, min_events=min_events)
-        f["ci_low"] = f["alpha"] - 1.96 * f["stderr"]
-        f["ci_high"] = f["alpha"] + 1.96 * f["stderr"]
-        # Asymptotic KS p-value (Stephens' finite-n form). It ignores that alpha was fitted
-        # and the range chosen, so it is lenient: p < 0.1 is a firm rejection.
-        sn = math.sqrt(f["n"])
-        f["ks_pvalue"] = float(stats.kstwobign.sf(f["ks"] * (sn + 0.12 + 0.11 / sn)))
-        f["power_law_plausible"] = bool(f["ks_pvalue"] >= 0.1)
-        f["curve"] = _power_law_curve(f["alpha"], f["xmin"], f["xmax"], f["n"] / n)
-    except FitError as exc:
-        f = not_determinable(str(exc))
+    f = _tail_fit(x, min_events, seed)
     xs = np.sort(x)
     top = xs[n - min_events]  # the highest cut-off that leaves min_events values
     if top > xs[0]:
@@ -1307,7 +1387,7 @@ def catalogue_statistics(
     logger.info("catalogue statistics of %d hits", n)
     dists = {
         "energy": distribution_statistic(
-            e, "energy", "eu", min_events=min_events, bins_per_decade=bins_per_decade
+            e, "energy", "eu", min_events=min_events, bins_per_decade=bins_per_decade, seed=seed
         ),
         "amplitude": distribution_statistic(
             df["amplitude"].to_numpy(dtype=float),
@@ -1315,6 +1395,7 @@ def catalogue_statistics(
             "V",
             min_events=min_events,
             bins_per_decade=bins_per_decade,
+            seed=seed,
         ),
         "duration": distribution_statistic(
             df["duration"].to_numpy(dtype=float),
@@ -1322,6 +1403,7 @@ def catalogue_statistics(
             "s",
             min_events=min_events,
             bins_per_decade=bins_per_decade,
+            seed=seed,
         ),
     }
     logger.info("b-value, improved b-value, waiting times")
