@@ -21,6 +21,7 @@ _LAW = {
     "broken": "two power laws",
     "broken_cutoff": "two power laws, cutoff",
 }
+_PAR = {"xc": "x_c", "xbreak": "x*"}
 #: The range rule in the legend (JSON ``criterion``, docs/catalogue.md).
 _RULE = "xmin by KS, to the largest event\n(Clauset et al. 2009), unless it bends"
 
@@ -73,10 +74,10 @@ def _density(ax, q: str, st: dict[str, Any]) -> None:
         cv = f["curve"]
         if f.get("bends"):
             pars = ", ".join(
-                f"{_SYMBOL[q] + k[5:] if k.startswith('alpha') else k} = {v:.3g}"
+                f"{_SYMBOL[q] + k[5:] if k.startswith('alpha') else _PAR.get(k, k)} = {v:.3g}"
                 for k, v in f["parameters"].items()
             )
-            lab = f"tail bends ({_LAW[f['law']]}): {pars}"
+            lab = f"tail bends ({_LAW[f['law']]}):\n{pars}"
         else:
             lab = f"{_SYMBOL[q]} = {f['alpha']:.3f} +/- {f['stderr']:.3f}, x >= {f['xmin']:.3g}"
         ax.loglog(_arr(cv["x"]), _arr(cv["density"]), "-", color="C3", lw=1.5, label=lab)
@@ -102,7 +103,7 @@ def _vs_xmin(ax, q: str, st: dict[str, Any]) -> None:
     ax.set_xscale("log")
     f = st["fit"]
     if not _nd(f):
-        what = "bounded fit below the bend" if f.get("bends") else "CSN fit"
+        what = f"bounded {_LAW[f['law']]} fit" if f.get("bends") else "CSN fit"
         ax.axhline(
             f["alpha"], color="C3", lw=1, label=f"{what} on [{f['xmin']:.3g}, {f['xmax']:.3g}]"
         )
