@@ -118,3 +118,12 @@ def test_bending_tail_reports_the_bounded_fit_and_why():
     # the unbounded power law over-estimates the exponent on a bending tail
     assert f["unbounded_power_law"]["alpha"] > f["alpha"] + 3 * f["stderr"]
     assert f["xmax"] == x.max() and f["curve"]["x"][-1] == pytest.approx(x.max())
+
+
+def test_a_lognormal_that_fits_as_well_is_said():
+    """A lognormal's upper tail looks like a power law over a few hundred events (Clauset et
+    al. 2009, sec. 5): the exponent is reported with the engine's Vuong note, not as proof."""
+    x = np.random.default_rng(0).lognormal(0.0, 2.5, 3000)
+    f = distribution_statistic(x, "energy", "eu", seed=0).fit
+    assert f["law"] == "power_law" and f["tests"]["lognormal_vuong_p"] > 0.05
+    assert "a lognormal fits as well" in f["verdict"]

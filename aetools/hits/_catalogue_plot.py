@@ -80,6 +80,8 @@ def _density(ax, q: str, st: dict[str, Any]) -> None:
             lab = f"tail bends ({_LAW[f['law']]}):\n{pars}"
         else:
             lab = f"{_SYMBOL[q]} = {f['alpha']:.3f} +/- {f['stderr']:.3f}, x >= {f['xmin']:.3g}"
+            if "a lognormal fits as well" in f.get("verdict", ""):
+                lab += "\n(a lognormal fits as well)"
         ax.loglog(_arr(cv["x"]), _arr(cv["density"]), "-", color="C3", lw=1.5, label=lab)
         ax.axvline(f["xmin"], color="C3", ls=":", lw=1)
     ax.legend(

@@ -312,11 +312,16 @@ def _unbounded_curve(alpha: float, xmin: float, xmax: float, weight: float, n_po
     return {"x": xs, "density": weight * (alpha - 1.0) / xmin * (xs / xmin) ** -alpha}
 
 
-def _single_law_words(tests: dict[str, float]) -> str:
+def _single_law_words(tests: dict[str, float], bounded) -> str:
+    """The verdict of an unbending tail; the engine's notes (a lognormal that fits as well, a
+    second law that fails the stage rule) are kept, its bounded exponent is not repeated."""
     words = {"cutoff_p": "an exponential cutoff", "two_stage_p": "a second power law"}
     bits = [f"{w} p = {tests[k]:.3g}" for k, w in words.items() if k in tests]
-    return "a single power law from xmin to the largest event" + (
-        f" (no extension improves it: {', '.join(bits)})" if bits else ""
+    notes = bounded.verdict.split("; ")[1:]
+    return (
+        "a single power law from xmin to the largest event"
+        + (f" (no extension improves it: {', '.join(bits)})" if bits else "")
+        + "".join(f"; {n}" for n in notes)
     )
 
 
@@ -356,7 +361,7 @@ def _tail_fit(x: np.ndarray, min_events: int, seed: int) -> dict[str, Any] | str
         "ks": float(csn.gof_ks),
         "criterion": criterion,
         "bends": bd.chosen != "power_law",
-        "verdict": bd.verdict if bd.chosen != "power_law" else _single_law_words(tests),
+        "verdict": bd.verdict if bd.chosen != "power_law" else _single_law_words(tests, bd),
         "tests": tests,
         "gof_ks": float(bd.gof_ks),
         "gof_p": float(bd.gof_p),
