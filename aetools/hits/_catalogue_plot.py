@@ -55,9 +55,27 @@ def _density(ax, q: str, st: dict[str, Any]) -> None:
     if _nd(dens):
         _na(ax, dens)
         return
-    c, y = _arr(dens["centers"]), _arr(dens["density"])
+    c, y, k = _arr(dens["centers"]), _arr(dens["density"]), _arr(dens["counts"])
     ok = y > 0
-    ax.loglog(c[ok], y[ok], "o", ms=4, mfc="none", color="C0", label="hits")
+    # Garwood's exact 68 % Poisson interval of each bin's count: sparse upper bins (one hit
+    # where less than one is expected) sit above the law, and their bars show they agree
+    from scipy import stats
+
+    lo = stats.chi2.ppf(0.16, 2 * k[ok]) / 2 / k[ok] * y[ok]
+    hi = stats.chi2.ppf(0.84, 2 * k[ok] + 2) / 2 / k[ok] * y[ok]
+    ax.errorbar(
+        c[ok],
+        y[ok],
+        yerr=[y[ok] - lo, hi - y[ok]],
+        fmt="o",
+        ms=4,
+        mfc="none",
+        color="C0",
+        elinewidth=0.6,
+        label="hits (68 % Poisson interval)",
+    )
+    ax.set_xscale("log")
+    ax.set_yscale("log")
     f = st["fit"]
     if _nd(f):
         ax.text(
