@@ -207,7 +207,7 @@ class CatalogueStatistics:
         return to_jsonable(
             {
                 "schema": "aetools.catalogue",
-                "schema_version": "1.0",
+                "schema_version": "1.1",
                 "n_hits": self.n_hits,
                 "channels": self.channels,
                 "duration_s": self.duration_s,
