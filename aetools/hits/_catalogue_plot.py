@@ -16,6 +16,14 @@ from aetools.plotting import _pyplot
 
 _UNITS = {"energy": "E (eu)", "amplitude": "A (V)", "duration": "D (s)"}
 _SYMBOL = {"energy": "epsilon", "amplitude": "alpha_A", "duration": "tau_D"}
+_LAW = {
+    "cutoff": "exponential cutoff",
+    "broken": "two power laws",
+    "broken_cutoff": "two power laws, cutoff",
+}
+_PAR = {"xc": "x_c", "xbreak": "x*"}
+#: The range rule in the legend (JSON ``criterion``, docs/catalogue.md).
+_RULE = "xmin by KS, to the largest event\n(Clauset et al. 2009), unless it bends"
 
 
 def _nd(x: Any) -> bool:
@@ -47,9 +55,27 @@ def _density(ax, q: str, st: dict[str, Any]) -> None:
     if _nd(dens):
         _na(ax, dens)
         return
-    c, y = _arr(dens["centers"]), _arr(dens["density"])
+    c, y, k = _arr(dens["centers"]), _arr(dens["density"]), _arr(dens["counts"])
     ok = y > 0
-    ax.loglog(c[ok], y[ok], "o", ms=4, mfc="none", color="C0", label="hits")
+    # Garwood's exact 68 % Poisson interval of each bin's count: sparse upper bins (one hit
+    # where less than one is expected) sit above the law, and their bars show they agree
+    from scipy import stats
+
+    lo = stats.chi2.ppf(0.16, 2 * k[ok]) / 2 / k[ok] * y[ok]
+    hi = stats.chi2.ppf(0.84, 2 * k[ok] + 2) / 2 / k[ok] * y[ok]
+    ax.errorbar(
+        c[ok],
+        y[ok],
+        yerr=[y[ok] - lo, hi - y[ok]],
+        fmt="o",
+        ms=4,
+        mfc="none",
+        color="C0",
+        elinewidth=0.6,
+        label="hits (68 % Poisson interval)",
+    )
+    ax.set_xscale("log")
+    ax.set_yscale("log")
     f = st["fit"]
     if _nd(f):
         ax.text(
@@ -64,16 +90,24 @@ def _density(ax, q: str, st: dict[str, Any]) -> None:
         )
     else:
         cv = f["curve"]
-        ax.loglog(
-            _arr(cv["x"]),
-            _arr(cv["density"]),
-            "-",
-            color="C3",
-            lw=1.5,
-            label=f"{_SYMBOL[q]} = {f['alpha']:.3f} +/- {f['stderr']:.3f}"
-            + ("" if f.get("power_law_plausible", True) else " (KS rejects)"),
-        )
-    ax.legend(fontsize=7, loc="lower left")
+        if f.get("bends"):
+            pars = ", ".join(
+                f"{_SYMBOL[q] + k[5:] if k.startswith('alpha') else _PAR.get(k, k)} = {v:.3g}"
+                for k, v in f["parameters"].items()
+            )
+            lab = f"tail bends ({_LAW[f['law']]}):\n{pars}"
+        else:
+            lab = f"{_SYMBOL[q]} = {f['alpha']:.3f} +/- {f['stderr']:.3f}, x >= {f['xmin']:.3g}"
+            if "a lognormal fits as well" in f.get("verdict", ""):
+                lab += "\n(a lognormal fits as well)"
+        ax.loglog(_arr(cv["x"]), _arr(cv["density"]), "-", color="C3", lw=1.5, label=lab)
+        ax.axvline(f["xmin"], color="C3", ls=":", lw=1)
+    ax.legend(
+        fontsize=7,
+        loc="lower left",
+        title=None if _nd(f) else _RULE,
+        title_fontsize=6,
+    )
 
 
 def _vs_xmin(ax, q: str, st: dict[str, Any]) -> None:
@@ -89,8 +123,9 @@ def _vs_xmin(ax, q: str, st: dict[str, Any]) -> None:
     ax.set_xscale("log")
     f = st["fit"]
     if not _nd(f):
+        what = f"bounded {_LAW[f['law']]} fit" if f.get("bends") else "CSN fit"
         ax.axhline(
-            f["alpha"], color="C3", lw=1, label=f"bounded fit on [{f['xmin']:.3g}, {f['xmax']:.3g}]"
+            f["alpha"], color="C3", lw=1, label=f"{what} on [{f['xmin']:.3g}, {f['xmax']:.3g}]"
         )
         ax.axhspan(f["ci_low"], f["ci_high"], color="C3", alpha=0.12, lw=0, label="its 95 % CI")
         ax.axvline(f["xmin"], color="C3", ls=":", lw=1)
