@@ -131,7 +131,8 @@ def estimate_noise_rms(
     divided by the lower quartile of ``chi2(m) / m`` (the distribution of a block's mean square
     for Gaussian noise of unit variance), is the noise variance as long as fewer than 3/4 of
     the blocks hold signal. A median absolute deviation would be inflated by every burst's
-    sub-threshold tail (12 % on the bundled sample, where tails fill a quarter of the time).
+    sub-threshold tail (12 % on an 80 ms recording at 1000 bursts/s where the tails fill a
+    quarter of the time; 7 % on the bundled sample, where they fill 12 %).
     Fewer than 8 blocks: 1.4826 x the median absolute deviation.
     """
     v = (np.asarray(values[: min(len(values), n)], dtype=np.float64) - zero) * scale
