@@ -13,10 +13,22 @@ steady state; the one-time costs (cluster start, warm-up) are reported apart.
 - **sweep**: :func:`aetools.sweep.run_sweep` on a ``LocalCluster`` of k single-threaded
   processes started beforehand: scheduling, transfers and one Parquet file per point included.
 
-Columns: wall times, speed-up (serial / sweep) against the target 0.9 k, the overhead per
-point, ``k * wall(sweep) / n - mean(compute time of a point on its worker)``, as a percentage
-of the mean simulation time of a point (target < 2 %), and the peak resident memory of each
-worker process (``getrusage``) beside this process's after the serial run.
+Both sides run ``--repeat`` times (default 3, ``--quick`` 1), alternately; the table gives each
+run and the median. Columns: wall times, speed-up (serial / sweep) against the target 0.9 k,
+and where the rest of k x goes:
+
+- **overhead per point** (the issue's scheduler + I/O cost): on each worker, the gaps between
+  the end of one task and the start of the next while points were still queued (the rows'
+  ``task_start``/``task_end``, the worker's clock): scheduling, transfers and result handling,
+  as a percentage of the mean simulation time of a point (target < 2 %);
+- **tail**: the time a worker waits at the end for the others' last points (16 points of
+  unequal cost on k workers), per point;
+- **compute on a worker / serial**: a point's simulate + analyse time on a worker against the
+  same in the serial run;
+- **client + scheduler + nannies CPU**: this process's CPU time during the sweep (a local
+  cluster's scheduler and nannies run in it) over the sweep's wall time;
+- the peak resident memory of each worker process (``getrusage``) beside this process's after
+  the serial run.
 """
 
 from __future__ import annotations
@@ -46,11 +58,26 @@ def make_sweep(quick: bool):
     return parse_sweep(data)
 
 
+def _gaps(df) -> tuple[float, float]:
+    """Per point: the mean idle gap between consecutive tasks of a worker, and the mean idle
+    time at the end (from a worker's last task end to the sweep's last task end)."""
+    gaps, tails = [], []
+    t_last = float(df["task_end"].max())
+    for _, g in df.sort_values("task_start").groupby("worker"):
+        st, en = g["task_start"].to_numpy(), g["task_end"].to_numpy()
+        gaps.extend(np.maximum(st[1:] - en[:-1], 0.0))
+        tails.append(t_last - en[-1])
+    n = len(df)
+    return float(np.sum(gaps) / n), float(np.sum(tails) / n)
+
+
 def main() -> None:
-    ap = script_parser(__doc__, "4 points of 50 units, 2 workers")
+    ap = script_parser(__doc__, "4 points of 50 units, 2 workers, one repeat")
     ap.add_argument("--workers", type=int, default=None, help="k (default: cores, quick 2)")
+    ap.add_argument("--repeat", type=int, default=None, help="runs of each side (default 3)")
     a = parse_args(ap)
     k = a.workers or (2 if a.quick else os.cpu_count() or 1)
+    repeat = a.repeat or (1 if a.quick else 3)
     warnings.simplefilter("ignore")
 
     from distributed import LocalCluster
@@ -65,11 +92,6 @@ def main() -> None:
     t0 = time.perf_counter()
     warm_up([points[0].scene], sweep.analysis)
     serial_warm = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    serial = [compute_point(p.scene, sweep.analysis, None, False) for p in points]
-    t_serial = time.perf_counter() - t0
-    serial_peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    sim_serial = float(np.mean([r["simulate_s"] for r in serial]))
 
     t0 = time.perf_counter()
     cluster = LocalCluster(
@@ -77,47 +99,72 @@ def main() -> None:
     )
     t_start = time.perf_counter() - t0
     tmp = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
+    runs = []
     try:
         # warm-up run: registers the worker plugin (compile or cache load on every worker)
         t0 = time.perf_counter()
         run_sweep(sweep.with_seeds([99]), tmp / "warm", scheduler=cluster.scheduler_address)
         t_warm = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        rep = run_sweep(sweep, tmp / "out", scheduler=cluster.scheduler_address)
-        t_sweep = time.perf_counter() - t0
-        df = load_results(tmp / "out")
+        for r in range(repeat):
+            t0 = time.perf_counter()
+            serial = [compute_point(p.scene, sweep.analysis, None, False) for p in points]
+            t_serial = time.perf_counter() - t0
+            t0, c0 = time.perf_counter(), time.process_time()
+            rep = run_sweep(sweep, tmp / f"out{r}", scheduler=cluster.scheduler_address)
+            t_sweep = time.perf_counter() - t0
+            cpu_client = time.process_time() - c0
+            df = load_results(tmp / f"out{r}")
+            assert rep.computed == n and len(df) == n, rep
+            gap, tail = _gaps(df)
+            runs.append(
+                dict(
+                    serial=t_serial,
+                    sweep=t_sweep,
+                    sim=float(np.mean([x["simulate_s"] for x in serial])),
+                    comp_serial=float(np.mean([x["simulate_s"] + x["analyze_s"] for x in serial])),
+                    comp_worker=float((df["simulate_s"] + df["analyze_s"]).mean()),
+                    gap=gap,
+                    tail=tail,
+                    client=cpu_client / t_sweep,
+                    peaks=df.groupby("worker")["worker_peak_mb"].max().to_dict(),
+                )
+            )
+        serial_peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     finally:
         cluster.close()
         shutil.rmtree(tmp, ignore_errors=True)
-    assert rep.computed == n and len(df) == n, rep
 
-    compute = (df["simulate_s"] + df["analyze_s"]).to_numpy()
-    overhead = k * t_sweep / n - float(np.mean(compute))
-    speedup = t_serial / t_sweep
-    peaks = df.groupby("worker")["worker_peak_mb"].max()
     load = os.getloadavg()[0]
     print(
         f"{n} points ({sweep.duration:g} recorded units after a {sweep.transient:g}-unit "
         f"transient, k0_case1i over V x seeds), k = {k} workers, {os.cpu_count()} cores, "
-        f"load average {load:.1f} at the end\n"
+        f"{repeat} runs of each side alternately, load average {load:.1f} at the end\n"
     )
-    print("| | wall (s) | per point (s) | speed-up | target |")
-    print("|---|---|---|---|---|")
-    print(f"| serial, one process | {t_serial:.1f} | {t_serial / n:.2f} | 1 | |")
     print(
-        f"| sweep, {k} workers | {t_sweep:.1f} | {t_sweep / n:.2f} | {speedup:.2f} "
-        f"({speedup / k:.2f} k) | >= {0.9 * k:.1f} (0.9 k) |"
+        "| run | serial (s) | sweep (s) | speed-up (target >= "
+        f"{0.9 * k:.1f} = 0.9 k) | overhead per point (target < 2 % of the simulation) | "
+        "tail per point | compute on a worker / serial | client + scheduler + nannies CPU |"
     )
-    print()
-    print("| overhead per point | |")
-    print("|---|---|")
-    print(f"| mean simulation time of a point (serial) | {sim_serial:.2f} s |")
-    print(f"| mean compute time of a point on a worker (simulate + analyse) | "
-          f"{np.mean(compute):.2f} s |")  # fmt: skip
-    print(
-        f"| scheduler + transfer + Parquet I/O per point | {overhead:.3f} s "
-        f"({100 * overhead / sim_serial:.1f} % of the simulation time; target < 2 %) |"
-    )
+    print("|---|---|---|---|---|---|---|---|")
+
+    def line(name, r):
+        sp = r["serial"] / r["sweep"]
+        print(
+            f"| {name} | {r['serial']:.1f} | {r['sweep']:.1f} | {sp:.2f} ({sp / k:.2f} k) | "
+            f"{1e3 * r['gap']:.1f} ms ({100 * r['gap'] / r['sim']:.1f} % of {r['sim']:.2f} s) | "
+            f"{1e3 * r['tail']:.0f} ms | {r['comp_worker']:.2f} / {r['comp_serial']:.2f} s "
+            f"({r['comp_worker'] / r['comp_serial']:.2f}) | {100 * r['client']:.0f} % of a core |"
+        )
+
+    for i, r in enumerate(runs):
+        line(str(i + 1), r)
+    if len(runs) > 1:
+        med = {key: float(np.median([r[key] for r in runs])) for key in runs[0] if key != "peaks"}
+        med["serial"] = float(np.median([r["serial"] for r in runs]))
+        med["sweep"] = float(np.median([r["sweep"] for r in runs]))
+        sps = sorted(r["serial"] / r["sweep"] for r in runs)
+        line("median", med)
+        print(f"\nspeed-up over the runs: {', '.join(f'{v:.2f}' for v in sps)}")
     print()
     print("| one-time cost | s |")
     print("|---|---|")
@@ -128,9 +175,13 @@ def main() -> None:
     print()
     print("| peak resident memory | MB |")
     print("|---|---|")
+    peaks: dict = {}
+    for r in runs:
+        for w, mb in r["peaks"].items():
+            peaks[w] = max(peaks.get(w, 0.0), mb)
     for w, mb in peaks.items():
         print(f"| worker {w} | {mb:.0f} |")
-    print(f"| this process after the serial run | {serial_peak:.0f} |")
+    print(f"| this process after the serial runs | {serial_peak:.0f} |")
 
 
 if __name__ == "__main__":

@@ -96,6 +96,40 @@ def test_chunk_borders_found_once(noisy):
         pd.testing.assert_frame_equal(whole, part, check_exact=False, rtol=1e-12)
 
 
+def test_parallel_picks_equal_the_serial_kernel(noisy):
+    """The pickers run after each chunk on numba's threads (pick_windows); their picks equal
+    the kernel's own serial picks at each hit's start, with one thread or several."""
+    import numba
+
+    from aetools.hits import _kernel as K
+    from aetools.hits.detect import _pick_rows
+
+    h = detect_hits(noisy.values, fs=FS, threshold_db=40.0)
+    n_threads = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        h1 = detect_hits(noisy.values, fs=FS, threshold_db=40.0)
+    finally:
+        numba.set_num_threads(n_threads)
+    pd.testing.assert_frame_equal(h, h1)
+    # the serial picks, computed inside the scan (pick_pre >= 0), on the same samples
+    x = np.asarray(noisy.values, dtype=np.float64)
+    pre, post, er = 200, 200, 50  # the defaults at 2 MHz: 100 us, 100 us, 25 us
+    first = np.rint(h["time"].to_numpy() * FS).astype(np.int64)
+    lo = np.maximum(first - pre, 0)
+    hi = np.minimum(first + post, x.size)
+    cs, cq = np.empty(3 * (pre + post + 1)), np.empty(3 * (pre + post + 1))
+    inv = np.zeros(pre + post + 2)
+    inv[1:] = 1.0 / np.arange(1, pre + post + 2)
+    serial = np.array(
+        [K._pick(x, a, b, 0.0, 1.0, er, 5.0, cs, cq, inv) for a, b in zip(lo, hi, strict=True)]
+    )
+    for j, col in enumerate(("time_aic", "time_hinkley", "time_er")):
+        want = np.where(serial[:, j] >= 0, (lo + serial[:, j]) / FS, np.nan)
+        np.testing.assert_allclose(h[col].to_numpy(), want, rtol=0, atol=1e-3 / FS)
+    assert len(h) >= 10 and _pick_rows is not None
+
+
 @pytest.mark.parametrize("pdt", [None, 100e-6, 600e-6])
 def test_block_loop_equals_sample_loop(noisy, pdt):
     """The kernel's in-hit blocks (fixed threshold) against its sample-by-sample loop (taken

@@ -18,7 +18,7 @@ before its arg-max, AIC is Maeda's formula with vallenae's variance floor. See `
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 # State vector layout.
 S_IN_HIT = 0
@@ -540,12 +540,17 @@ def scan(
                 st[S_RMS] = np.sqrt(q / (g - lo))
             else:
                 st[S_RMS] = np.nan
-            plo = max(g - pick_pre, vs)
-            phi = min(g + pick_post, vs + nv)
-            ia, ih, ie = _pick(x, plo - vs, phi - vs, zero, scale, er_win, alpha, cs, cq, inv)
-            st[S_AIC] = plo + ia if ia >= 0 else -1.0
-            st[S_HINK] = plo + ih if ih >= 0 else -1.0
-            st[S_ER] = plo + ie if ie >= 0 else -1.0
+            if pick_pre >= 0:
+                plo = max(g - pick_pre, vs)
+                phi = min(g + pick_post, vs + nv)
+                ia, ih, ie = _pick(x, plo - vs, phi - vs, zero, scale, er_win, alpha, cs, cq, inv)
+                st[S_AIC] = plo + ia if ia >= 0 else -1.0
+                st[S_HINK] = plo + ih if ih >= 0 else -1.0
+                st[S_ER] = plo + ie if ie >= 0 else -1.0
+            else:  # the caller picks afterwards (pick_windows)
+                st[S_AIC] = -1.0
+                st[S_HINK] = -1.0
+                st[S_ER] = -1.0
             vprev = v
             g += 1
             continue
@@ -663,3 +668,28 @@ def scan(
     st[S_MS] = ms
     st[S_LOCK] = lock
     return n_out, g
+
+
+@njit(cache=True, nogil=True, parallel=True)
+def pick_windows(x, lo, hi, zero, scale, er_win, alpha, res, n_threads):
+    """The three picks of :func:`_pick` on the windows ``x[lo[i]:hi[i]]``, one window per
+    iteration of a parallel loop (numba's threads, each with its own work buffers; the windows
+    are independent, so the picks are those of the serial kernel): ``res[i] = (aic, hinkley,
+    energy ratio)`` as indices into the window, -1 where undefined. ``n_threads``:
+    ``numba.get_num_threads()`` of the caller (blocks of windows, one per thread)."""
+    m = lo.size
+    n_max = 0
+    for i in range(m):
+        n_max = max(n_max, hi[i] - lo[i])
+    inv = np.zeros(n_max + 2)
+    for k in range(1, inv.size):
+        inv[k] = 1.0 / k
+    nt = min(max(n_threads, 1), max(m, 1))
+    for t in prange(nt):  # one block of windows per thread, its buffers allocated once
+        cs = np.empty(3 * n_max + 3)
+        cq = np.empty(3 * n_max + 3)
+        for i in range(t, m, nt):
+            a, h, e = _pick(x, lo[i], hi[i], zero, scale, er_win, alpha, cs, cq, inv)
+            res[i, 0] = a
+            res[i, 1] = h
+            res[i, 2] = e

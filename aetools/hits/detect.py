@@ -8,6 +8,7 @@ import os
 from dataclasses import asdict, dataclass
 from typing import Any, Literal
 
+import numba
 import numpy as np
 import pandas as pd
 
@@ -436,7 +437,7 @@ def _scan_all(
                     hlt,
                     max_dur,
                     rms_win,
-                    pre,
+                    -1,  # the picks: after the chunk, in parallel (_pick_rows)
                     post,
                     er_win,
                     st_.hinkley_alpha,
@@ -445,7 +446,9 @@ def _scan_all(
                     raw_lo,
                 )
                 if n_out:
-                    parts.append(out[:n_out].copy())
+                    rows = out[:n_out].copy()
+                    _pick_rows(rows, x, view, vs, n, pre, post, er_win, st_)
+                    parts.append(rows)
                 if g >= e and not (final and state[K.S_IN_HIT] != 0.0):
                     break
             # Pages before the next chunk's look-back are not needed again.
@@ -456,6 +459,33 @@ def _scan_all(
         if bar is not None:
             bar.close()
     return np.concatenate(parts) if parts else np.empty((0, K.N_OUT))
+
+
+def _pick_rows(rows, x, view, vs: int, n: int, pre: int, post: int, er_win: int, st_) -> None:
+    """Fill the AIC, Hinkley and energy-ratio columns of ``rows`` (global sample indices).
+
+    Each hit's window is ``[first - pre, first + post)`` clipped to the recording, whatever the
+    chunking (the view of a chunk reaches ``pre`` back and ``post`` ahead). The windows inside
+    ``view`` are picked there, in parallel (:func:`~aetools.hits._kernel.pick_windows`); a hit
+    that started in an earlier chunk (at most one per chunk) is picked on its own window of
+    ``x``.
+    """
+    first = rows[:, K.O_FIRST].astype(np.int64)
+    lo = np.maximum(first - pre, 0)
+    hi = np.minimum(first + post, n)
+    inside = (lo >= vs) & (hi <= vs + view.shape[0])
+    res = np.empty((len(rows), 3), dtype=np.int64)
+    a = st_.zero, st_.scale, er_win, st_.hinkley_alpha
+    nt = numba.get_num_threads()
+    if inside.any():
+        sub = np.empty((int(inside.sum()), 3), dtype=np.int64)
+        K.pick_windows(view, lo[inside] - vs, hi[inside] - vs, *a, sub, nt)
+        res[inside] = sub
+    for i in np.flatnonzero(~inside):
+        w = np.asarray(x[lo[i] : hi[i]])
+        K.pick_windows(w, np.zeros(1, np.int64), hi[i : i + 1] - lo[i], *a, res[i : i + 1], 1)
+    for j, col in enumerate((K.O_AIC, K.O_HINK, K.O_ER)):
+        rows[:, col] = np.where(res[:, j] >= 0, lo + res[:, j], -1.0)
 
 
 def _hit_table(rows: np.ndarray, signal: Signal, st_: HitSettings) -> pd.DataFrame:

@@ -43,7 +43,15 @@ MANIFEST = "sweep.json"
 #: interruption loses little and the client holds few records in memory.
 IN_FLIGHT_PER_THREAD = 2
 #: Columns that differ between two runs of the same point (timing, placement).
-VOLATILE_COLUMNS = ("simulate_s", "analyze_s", "analysis_s", "worker", "worker_peak_mb")
+VOLATILE_COLUMNS = (
+    "simulate_s",
+    "analyze_s",
+    "analysis_s",
+    "worker",
+    "worker_peak_mb",
+    "task_start",
+    "task_end",
+)
 
 
 class SweepInterrupted(KeyboardInterrupt):
@@ -433,6 +441,8 @@ def _finish(out, store, sweep, p: Point, res: dict, report: SweepReport, on_row)
     row["analyze_s"] = float(res.get("analyze_s", 0.0))
     row["worker"] = res.get("worker")
     row["worker_peak_mb"] = float(res.get("peak_mb", float("nan")))
+    row["task_start"] = float(res.get("task_start", float("nan")))
+    row["task_end"] = float(res.get("task_end", float("nan")))
     write_row(out, p.key, row)
     report.computed += 1
     if on_row is not None:

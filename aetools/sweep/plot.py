@@ -201,11 +201,11 @@ def plot_sweep(
         handles.append(Patch(fc=MISSING_COLOUR, ec="k", label="not computed"))
     ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     per = "each record" if "seed" in (x, y) else "median over seeds"
-    ax.set_title("AE type" + ("" if "seed" in (x, y) else " (majority over seeds)"))
+    ax.set_title("AE type" + ("" if "seed" in (x, y) else " (majority over seeds)"), fontsize=10)
     for ax_, col, panel in (
         (axs[0, 1], "lle", f"LLE ({per})"),
-        (axs[1, 0], "alpha1", "alpha1 (sizes: single or first stage)"),
-        (axs[1, 1], "alpha2", "alpha2 (sizes, second stage)"),
+        (axs[1, 0], "alpha1", "alpha1 (sizes; single or 1st stage)"),
+        (axs[1, 1], "alpha2", "alpha2 (sizes; 2nd stage)"),
     ):
         g = np.full((len(ys), len(xs)), np.nan)
         for (xv, yv), c in cells.items():
@@ -236,7 +236,7 @@ def plot_sweep(
                                      fontsize=7, color="k" if col == "lle" else "w")  # fmt: skip
         else:
             ax_.text(0.5, 0.5, "no values", transform=ax_.transAxes, ha="center", va="center")
-        ax_.set_title(panel)
+        ax_.set_title(panel, fontsize=10)
     for a in axs.flat:
         a.set_xticks(range(len(xs)), [_label(v) for v in xs], rotation=45 if len(xs) > 4 else 0,
                      ha="right" if len(xs) > 4 else "center", fontsize=8)  # fmt: skip
@@ -246,7 +246,11 @@ def plot_sweep(
         a.set_xlabel(x)
         a.set_ylabel(y)
     n_seeds = df["seed"].nunique() if "seed" in df else 1
-    fig.suptitle(f"{title or out_dir.name}: {len(df)} points, {n_seeds} seeds", fontsize=10)
+    fig.suptitle(
+        f"{title or out_dir.name}: {len(df)} points, {n_seeds} seeds\n"
+        "grey: no value (not determinable, no power law, no second stage, or not computed)",
+        fontsize=9,
+    )
     with atomic_path(figure) as tmp:
         fig.savefig(tmp, dpi=120)
     plt.close(fig)

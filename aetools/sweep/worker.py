@@ -145,7 +145,9 @@ def compute_point(
     """Simulate ``scene`` (unless ``signal`` holds its record) and analyse it.
 
     Returns ``{"row": columns | None, "error": message | None, "signal": npz bytes | None,
-    "simulate_s", "analyze_s", "worker", "peak_mb"}``. A scene the integrator cannot run or a
+    "simulate_s", "analyze_s", "worker", "peak_mb", "task_start", "task_end"}`` (the last two:
+    the worker's wall clock, ``time.time()``, when the task began and ended: the gaps between a
+    worker's tasks are the scheduling and transfer time). A scene the integrator cannot run or a
     record the analysis rejects (an :class:`~aetools.errors.AEToolsError`: deterministic, so
     running it again would fail again) gives ``error`` instead of a row; anything else (a bug,
     a lost worker) propagates so that the point stays to be computed.
@@ -155,7 +157,9 @@ def compute_point(
 
     from .row import row_from_analysis
 
+    task_start = time.time()
     out: dict[str, Any] = {
+        "task_start": task_start,
         "row": None,
         "error": None,
         "signal": None,
@@ -184,4 +188,5 @@ def compute_point(
         except AEToolsError as exc:
             out["error"] = f"{type(exc).__name__}: {exc}"
     out["peak_mb"] = _peak_rss_mb()
+    out["task_end"] = time.time()
     return out
