@@ -13,7 +13,8 @@ steady state; the one-time costs (cluster start, warm-up) are reported apart.
 - **sweep**: :func:`aetools.sweep.run_sweep` on a ``LocalCluster`` of k single-threaded
   processes started beforehand: scheduling, transfers and one Parquet file per point included.
 
-Both sides run ``--repeat`` times (default 3, ``--quick`` 1), alternately; the table gives each
+Both sides run ``--repeat`` times (default 3, ``--quick`` 1), alternately (the serial side
+with no cluster in the process; a fresh cluster, warmed up, for each sweep); the table gives each
 run and the median. Columns: wall times, speed-up (serial / sweep) against the target 0.9 k,
 and where the rest of k x goes:
 
@@ -93,26 +94,34 @@ def main() -> None:
     warm_up([points[0].scene], sweep.analysis)
     serial_warm = time.perf_counter() - t0
 
-    t0 = time.perf_counter()
-    cluster = LocalCluster(
-        n_workers=k, threads_per_worker=1, processes=True, dashboard_address=None
-    )
-    t_start = time.perf_counter() - t0
     tmp = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
     runs = []
+    t_start = t_warm = float("nan")
     try:
-        # warm-up run: registers the worker plugin (compile or cache load on every worker)
-        t0 = time.perf_counter()
-        run_sweep(sweep.with_seeds([99]), tmp / "warm", scheduler=cluster.scheduler_address)
-        t_warm = time.perf_counter() - t0
         for r in range(repeat):
+            # the serial side first, with no cluster in this process (its scheduler and
+            # nannies would share this process's GIL with the serial run)
             t0 = time.perf_counter()
             serial = [compute_point(p.scene, sweep.analysis, None, False) for p in points]
             t_serial = time.perf_counter() - t0
-            t0, c0 = time.perf_counter(), time.process_time()
-            rep = run_sweep(sweep, tmp / f"out{r}", scheduler=cluster.scheduler_address)
-            t_sweep = time.perf_counter() - t0
-            cpu_client = time.process_time() - c0
+            t0 = time.perf_counter()
+            cluster = LocalCluster(
+                n_workers=k, threads_per_worker=1, processes=True, dashboard_address=None
+            )
+            t_start = time.perf_counter() - t0
+            try:
+                # warm-up run: registers the worker plugin (compile or cache load per worker)
+                t0 = time.perf_counter()
+                run_sweep(
+                    sweep.with_seeds([99]), tmp / f"warm{r}", scheduler=cluster.scheduler_address
+                )
+                t_warm = time.perf_counter() - t0
+                t0, c0 = time.perf_counter(), time.process_time()
+                rep = run_sweep(sweep, tmp / f"out{r}", scheduler=cluster.scheduler_address)
+                t_sweep = time.perf_counter() - t0
+                cpu_client = time.process_time() - c0
+            finally:
+                cluster.close()
             df = load_results(tmp / f"out{r}")
             assert rep.computed == n and len(df) == n, rep
             gap, tail = _gaps(df)
@@ -131,7 +140,6 @@ def main() -> None:
             )
         serial_peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     finally:
-        cluster.close()
         shutil.rmtree(tmp, ignore_errors=True)
 
     load = os.getloadavg()[0]
@@ -168,8 +176,8 @@ def main() -> None:
     print()
     print("| one-time cost | s |")
     print("|---|---|")
-    print(f"| cluster start ({k} processes) | {t_start:.1f} |")
-    print(f"| warm-up sweep (plugin on every worker + {len(sweep.axes['V'])} points) | "
+    print(f"| cluster start ({k} processes; the last run) | {t_start:.1f} |")
+    print(f"| warm-up sweep (plugin on every worker + {len(sweep.axes['V'])} points; last) | "
           f"{t_warm:.1f} |")  # fmt: skip
     print(f"| warm-up in this process (serial side) | {serial_warm:.1f} |")
     print()

@@ -106,6 +106,12 @@ def test_four_points_rows_and_rerun(cluster, sweep_file, tmp_path):
         states = cluster_client_run(cluster, _malloc_state)
         assert all(tuned for _, tuned in states) and len(states) == 2, states
 
+    # ... and stopped the statistical profiler (10 ms stack samples under the GIL)
+    def _profiling(dask_worker):
+        return sorted(n for n in dask_worker.periodic_callbacks if n.startswith("profile"))
+
+    assert cluster_client_run(cluster, _profiling) == [[], []]
+
     # the engine's row is the one computed in this process from the same scene
     from aetools.pipeline import analyze
     from simulator.run import simulate

@@ -73,6 +73,24 @@ def tune_malloc() -> bool:
     return malloc_tuned
 
 
+def stop_profiler(worker) -> list[str]:
+    """Stop the worker's statistical profiler (``distributed.worker.profile``).
+
+    Every 10 ms it takes the GIL to sample the stack of the thread running the task; a point's
+    analysis (Python and numpy between the jitted kernels) ran 5-15 % slower with it (1.84 and
+    2.02 s per point on a one-worker cluster against 1.70 and 1.76 s without,
+    docs/sweeps.md "Speed"). A sweep's points are not profiled; the dashboard's profile page
+    stays empty. Returns the names of the periodic callbacks stopped.
+    """
+    stopped = []
+    for name in ("profile", "profile-cycle"):
+        pc = worker.periodic_callbacks.pop(name, None)
+        if pc is not None:
+            pc.stop()
+            stopped.append(name)
+    return stopped
+
+
 def warm_up(scenes: list[Any], analysis: dict[str, Any]) -> float:
     """Compile (or load from the numba cache) everything a point of ``scenes`` runs.
 
@@ -109,7 +127,8 @@ class SweepWorkerSetup(WorkerPlugin):
     cluster, including those that join later or that a nanny restarts after a crash, so the
     compile (or cache-load) cost is paid once per worker, not once per point. The warm-up runs
     in the worker's thread pool, not on its event loop, so heartbeats go on meanwhile. It
-    first resets the allocator thresholds that dask's nanny sets (:func:`tune_malloc`).
+    first resets the allocator thresholds that dask's nanny sets (:func:`tune_malloc`) and stops
+    the worker's statistical profiler (:func:`stop_profiler`).
     """
 
     def __init__(
@@ -134,6 +153,7 @@ class SweepWorkerSetup(WorkerPlugin):
             signal.signal(signal.SIGINT, signal.SIG_IGN)
         if not tune_malloc():
             log.info("worker %s: malloc thresholds left as they are", worker.address)
+        stop_profiler(worker)
         loop = asyncio.get_running_loop()
         self.seconds = await loop.run_in_executor(None, warm_up, self.scenes, self.analysis)
         log.info("worker %s warmed up in %.1f s", worker.address, self.seconds)
