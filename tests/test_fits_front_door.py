@@ -32,6 +32,30 @@ def test_csn_reproduces_published_values(name, discrete, scale, xmin, alpha, se)
     assert r.is_power_law and r.chosen == "power_law" and not np.isfinite(r.xmax)
 
 
+@pytest.mark.parametrize("case", ["flares", "pareto", "floor", "lattice"])
+def test_csn_jitted_scan_equals_the_plain_loop(case, monkeypatch):
+    """The jitted xmin scan (early stop per candidate) picks the xmin of the plain loop over
+    fit_power_law and ks_from_sorted: the published flares data (CSN Table 6.1), a Pareto
+    sample, one above a uniform noise floor, and values on a coarse lattice (ties)."""
+    import aetools.fits.fitting as F
+
+    rng = np.random.default_rng(7)
+    if case == "flares":
+        x = np.loadtxt(DATA / "flares.txt")
+    else:
+        x = (1 - rng.random(3000)) ** (-1 / 0.8) * 10
+        if case == "floor":
+            x = np.concatenate([x, rng.uniform(1, 10, 1500)])
+        elif case == "lattice":
+            x = np.round(x, -1) + 10.0
+    monkeypatch.setattr(F, "_CSN_JIT_MIN", 0)
+    fast = fit(x, method="csn", gof_n_boot=0)
+    monkeypatch.setattr(F, "_CSN_JIT_MIN", 10**12)
+    plain = fit(x, method="csn", gof_n_boot=0)
+    assert fast.xmin == plain.xmin
+    assert fast.exponents["alpha"] == plain.exponents["alpha"]
+
+
 def test_bounded_default_is_not_labelled_csn():
     # the bounded fit on the data range is a different estimator, and says so
     x = np.loadtxt(DATA / "terrorism.txt")

@@ -639,6 +639,11 @@ def _rising_stage(res: DistributionFit, law: Law) -> str | None:
     return None
 
 
+# above this many continuous candidates the xmin scan runs jitted (below, the plain loop over
+# fit_power_law and ks_from_sorted: the reference the jitted scan is tested against)
+_CSN_JIT_MIN = 200
+
+
 def _fit_csn(xa, discrete, xmin, min_tail, gof_n_boot, gof_level, seed, settings):
     """Clauset-Shalizi-Newman: unbounded power law, xmin by minimal KS distance."""
     xs = np.sort(xa)
@@ -653,6 +658,14 @@ def _fit_csn(xa, discrete, xmin, min_tail, gof_n_boot, gof_level, seed, settings
         if cands.size == 0:
             raise FitError(f"fewer than {min_tail} events: no xmin candidate")
         best = (np.inf, None)
+        if not discrete and cands.size > _CSN_JIT_MIN:
+            # the same scan, jitted with an early stop per candidate (_csn_kernel); only the
+            # chosen candidate is refitted here
+            from ._csn_kernel import csn_scan_continuous
+
+            first = np.searchsorted(xs, cands, side="left").astype(np.int64)
+            pos, _ = csn_scan_continuous(xs, first)
+            cands = cands[pos : pos + 1] if pos >= 0 else cands[:0]
         for c in cands:
             if discrete and c < 1:
                 continue
