@@ -361,3 +361,15 @@ def test_reflections_and_overlaps_of_the_generator():
     assert np.any(np.diff(onsets) < dense.bursts["support"].to_numpy()[:-1])
     hits = detect_hits(dense.values, fs=FS, threshold_db=45.0, check_noise=False)
     assert 0 < len(hits) < len(dense.bursts)
+
+
+def test_concurrent_calls_from_threads(noisy):
+    """detect_hits from several Python threads at once (its pickers run on numba's parallel
+    layer, serialised by a lock): every call gives the serial table."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    ref = detect_hits(noisy.values, fs=FS, threshold_db=40.0)
+    with ThreadPoolExecutor(4) as ex:
+        outs = list(ex.map(lambda _: detect_hits(noisy.values, fs=FS, threshold_db=40.0), range(6)))
+    for o in outs:
+        pd.testing.assert_frame_equal(o, ref)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import math
 import os
+import threading
 from dataclasses import asdict, dataclass
 from typing import Any, Literal
 
@@ -461,6 +462,9 @@ def _scan_all(
     return np.concatenate(parts) if parts else np.empty((0, K.N_OUT))
 
 
+_PARALLEL_LOCK = threading.Lock()
+
+
 def _pick_rows(rows, x, view, vs: int, n: int, pre: int, post: int, er_win: int, st_) -> None:
     """Fill the AIC, Hinkley and energy-ratio columns of ``rows`` (global sample indices).
 
@@ -479,7 +483,8 @@ def _pick_rows(rows, x, view, vs: int, n: int, pre: int, post: int, er_win: int,
     nt = numba.get_num_threads()
     if inside.any():
         sub = np.empty((int(inside.sum()), 3), dtype=np.int64)
-        K.pick_windows(view, lo[inside] - vs, hi[inside] - vs, *a, sub, nt)
+        with _PARALLEL_LOCK:  # numba's workqueue layer aborts on concurrent parallel calls
+            K.pick_windows(view, lo[inside] - vs, hi[inside] - vs, *a, sub, nt)
         res[inside] = sub
     for i in np.flatnonzero(~inside):
         w = np.asarray(x[lo[i] : hi[i]])
