@@ -380,7 +380,10 @@ def analysis_figure(d: dict[str, Any], title: str | None = None) -> Any:
     title = _record_title(d["signal"]) if title is None else title
     cls = d.get("classification")
     if cls:
-        title += f"  -  AE type {cls.get('type')} (confidence {cls.get('confidence', 0):.2f})"
+        if cls.get("type") in (None, "unclassified") and not cls.get("confidence"):
+            title += "  -  AE type not determined"  # the stage was skipped or gave no type
+        else:
+            title += f"  -  AE type {cls.get('type')} (confidence {cls.get('confidence', 0):.2f})"
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
     return fig

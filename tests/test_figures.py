@@ -156,3 +156,25 @@ def test_title_names_the_input():
     fig = analysis_figure(d_file)
     assert fig._suptitle.get_text() == "synthetic.csv"
     plt.close(fig)
+
+
+def test_title_of_a_type_not_determined():
+    """A classification without a type (confidence 0) is titled "not determined", not
+    "AE type unclassified (confidence 0.00)"; a classified record keeps type and confidence."""
+    import matplotlib.pyplot as plt
+
+    x = np.abs(np.cumsum(np.random.default_rng(3).standard_normal(3000)))
+    d = aetools.analyze(x, fits=False, lyapunov=False, classify=False).to_dict()
+    for cls, want in [
+        (
+            {"type": "unclassified", "confidence": 0.0},
+            "array of 3000 samples  -  AE type not determined",
+        ),
+        (
+            {"type": "II", "confidence": 0.8},
+            "array of 3000 samples  -  AE type II (confidence 0.80)",
+        ),
+    ]:
+        fig = analysis_figure({**d, "classification": cls})
+        assert fig._suptitle.get_text() == want
+        plt.close(fig)

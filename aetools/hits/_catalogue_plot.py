@@ -78,6 +78,8 @@ def _density(ax, q: str, st: dict[str, Any]) -> None:
     ax.set_yscale("log")
     f = st["fit"]
     if _nd(f):
+        y0, y1 = ax.get_ylim()
+        ax.set_ylim(y0, y1 * 30.0)  # room above the points for the note (1.5 decades)
         ax.text(
             0.97,
             0.97,
