@@ -60,7 +60,7 @@ def header_lines(result: AnalysisResult) -> list[str]:
     s = result.signal
     src = s.source
     unit = s.time_label
-    name = src.get("path") or "<array>"
+    name = src.get("path") or f"an array of {s.n} samples"
     what = []
     if src.get("column") is not None:
         what.append(f"column {src['column']!r}")
@@ -170,7 +170,14 @@ def lle_lines(result: AnalysisResult) -> list[str]:
     per = per_unit(result.signal.time_label)
     ly = result.lyapunov
     if ly is not None:
-        lines.append(f"  {'LLE':<12}: {_g(ly.lle)} per {per} (time series, Rosenstein)")
+        if getattr(ly, "converged", True):
+            lines.append(f"  {'LLE':<12}: {_g(ly.lle)} per {per} (time series, Rosenstein)")
+        else:
+            # a slope of a divergence curve that does not converge is not an exponent
+            lines.append(
+                f"  {'LLE':<12}: not determinable (time series, Rosenstein: the estimate did not "
+                f"converge; slope {_g(ly.lle)} per {per}, see the warning)"
+            )
     if result.simulation and result.simulation.get("lle") is not None:
         lines.append(f"  {'LLE (model)':<12}: {_g(result.simulation['lle'])} (model equations)")
     return lines
@@ -270,10 +277,12 @@ def format_full_summary(result: AnalysisResult, *, tables: bool = True) -> str:
         ly = result.lyapunov
         lines.append("")
         per = per_unit(unit)
-        text = (
-            f"  LLE (time series, Rosenstein): {_g(ly.lle)} per {per}"
-            f" (m = {ly.emb_dim}, lag = {ly.lag})"
+        value = (
+            f"{_g(ly.lle)} per {per}"
+            if getattr(ly, "converged", True)
+            else f"not determinable (not converged; slope {_g(ly.lle)} per {per})"
         )
+        text = f"  LLE (time series, Rosenstein): {value} (m = {ly.emb_dim}, lag = {ly.lag})"
         if getattr(ly, "warning", None):
             text += f"  [warning: {ly.warning}]"
         lines.append(text)

@@ -233,6 +233,13 @@ def test_default_summary_is_one_screen_and_verbose_has_the_tables():
         else:
             assert "no power law" in line
     assert "warnings:" in short
+    # an LLE estimate that did not converge is no exponent: "not determinable", its slope
+    # only in brackets (the bundled sample is a random catalogue: its curve does not saturate)
+    lle = [ln for ln in lines if ln.startswith("  LLE")][0]
+    if res.lyapunov.converged:
+        assert "not determinable" not in lle
+    else:
+        assert "not determinable" in lle and f"slope {res.lyapunov.lle:.4g}" in lle, lle
     full = format_summary(res, verbose=True)
     assert "density" in full and len(full.splitlines()) > 80
 
