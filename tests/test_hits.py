@@ -98,11 +98,10 @@ def test_chunk_borders_found_once(noisy):
 
 def test_parallel_picks_equal_the_serial_kernel(noisy):
     """The pickers run after each chunk on numba's threads (pick_windows); their picks equal
-    the kernel's own serial picks at each hit's start, with one thread or several."""
+    the serial picker's on each hit's window, with one thread or several."""
     import numba
 
     from aetools.hits import _kernel as K
-    from aetools.hits.detect import _pick_rows
 
     h = detect_hits(noisy.values, fs=FS, threshold_db=40.0)
     n_threads = numba.get_num_threads()
@@ -112,7 +111,7 @@ def test_parallel_picks_equal_the_serial_kernel(noisy):
     finally:
         numba.set_num_threads(n_threads)
     pd.testing.assert_frame_equal(h, h1)
-    # the serial picks, computed inside the scan (pick_pre >= 0), on the same samples
+    # the picks of the serial picker on each hit's window of the whole recording
     x = np.asarray(noisy.values, dtype=np.float64)
     pre, post, er = 200, 200, 50  # the defaults at 2 MHz: 100 us, 100 us, 25 us
     first = np.rint(h["time"].to_numpy() * FS).astype(np.int64)
@@ -127,7 +126,7 @@ def test_parallel_picks_equal_the_serial_kernel(noisy):
     for j, col in enumerate(("time_aic", "time_hinkley", "time_er")):
         want = np.where(serial[:, j] >= 0, (lo + serial[:, j]) / FS, np.nan)
         np.testing.assert_allclose(h[col].to_numpy(), want, rtol=0, atol=1e-3 / FS)
-    assert len(h) >= 10 and _pick_rows is not None
+    assert len(h) >= 10
 
 
 @pytest.mark.parametrize("pdt", [None, 100e-6, 600e-6])

@@ -39,11 +39,8 @@ S_PREV_END = 14
 S_MS = 15
 S_VPREV = 16
 S_RMS = 17
-S_AIC = 18
-S_HINK = 19
-S_ER = 20
-S_COUNTS_LAST = 21
-N_STATE = 22
+S_COUNTS_LAST = 18
+N_STATE = 19
 
 # Output row layout (float64; indices are exact below 2**53).
 O_FIRST = 0
@@ -200,27 +197,6 @@ def _min_of(w, lo, hi):
 
 
 @njit(cache=True, nogil=True)
-def _max_of(w, lo, hi):
-    """``max(w[lo:hi])`` for NaN-free ``w`` (-inf if empty), as :func:`_min_of`."""
-    a0 = a1 = a2 = a3 = -np.inf
-    k = lo
-    while k + 4 <= hi:
-        v0, v1, v2, v3 = w[k], w[k + 1], w[k + 2], w[k + 3]
-        a0 = v0 if v0 > a0 else a0
-        a1 = v1 if v1 > a1 else a1
-        a2 = v2 if v2 > a2 else a2
-        a3 = v3 if v3 > a3 else a3
-        k += 4
-    while k < hi:
-        v0 = w[k]
-        a0 = v0 if v0 > a0 else a0
-        k += 1
-    a0 = a1 if a1 > a0 else a0
-    a2 = a3 if a3 > a2 else a2
-    return a2 if a2 > a0 else a0
-
-
-@njit(cache=True, nogil=True)
 def _first_equal(w, lo, hi, m):
     """The first ``k`` in ``[lo, hi)`` with ``w[k] == m`` (-1: none)."""
     for k in range(lo, hi):
@@ -295,9 +271,9 @@ def _pick(x, lo, hi, zero, scale, er_win, alpha, cs, cq, inv):
         la[k] = max(il * cq[k] - (il * cs[k]) ** 2, tiny)
         ra[k] = max(ir * (s2 - cq[k]) - (ir * (s1 - cs[k])) ** 2, tiny)
     i_aic = _aic_arg_min(la, ra, n, cs[2 * n :], cq[2 * n :])
-    # Hinkley and energy ratio: the criterion into a buffer (a loop that vectorises), its
-    # extremum by a vector reduction, then the first index that attains it (np.argmin and
-    # np.argmax's tie rule). Over cs[:n] and ra: neither is read after the AIC.
+    # Hinkley and energy ratio: the criterion (the ratio negated) into a buffer (a loop that
+    # vectorises), its minimum by a vector reduction, then the first index that attains it
+    # (np.argmin and np.argmax's tie rule). Over cs[:n] and ra: neither is read after the AIC.
     trend = s2 / (alpha * n)
     hk = cs[:n]
     for k in range(n):
@@ -308,9 +284,10 @@ def _pick(x, lo, hi, zero, scale, er_win, alpha, cs, cq, inv):
         er = ra
         for k in range(er_win, n - er_win):
             r = np.float64(np.float32((cq[k + er_win] - cq[k]) / (cq[k] - cq[k - er_win])))
-            er[k] = r if r == r else 0.0  # NaN (0/0) never wins: as a 0, which never wins either
-        top = _max_of(er, er_win, n - er_win)
-        i_er = _first_equal(er, er_win, n - er_win, top) if top > 0.0 else 0
+            # negated, for _min_of; NaN (0/0) never wins: as a 0, which never wins either
+            er[k] = -r if r == r else 0.0
+        top = _min_of(er, er_win, n - er_win)
+        i_er = _first_equal(er, er_win, n - er_win, top) if top < 0.0 else 0
     return i_aic, i_hink, i_er
 
 
@@ -407,9 +384,9 @@ def _emit(out, n_out, st, timeout):
     out[n_out, O_ESUM] = st[S_ESUM_LAST]
     out[n_out, O_SSUM] = st[S_SSUM_LAST]
     out[n_out, O_RMS] = st[S_RMS]
-    out[n_out, O_AIC] = st[S_AIC]
-    out[n_out, O_HINK] = st[S_HINK]
-    out[n_out, O_ER] = st[S_ER]
+    out[n_out, O_AIC] = -1.0  # the picks: filled in by the caller (pick_windows)
+    out[n_out, O_HINK] = -1.0
+    out[n_out, O_ER] = -1.0
     out[n_out, O_THR] = st[S_THR]
     out[n_out, O_TIMEOUT] = 1.0 if timeout else 0.0
     st[S_IN_HIT] = 0.0
@@ -434,10 +411,6 @@ def scan(
     hlt,
     max_dur,
     rms_win,
-    pick_pre,
-    pick_post,
-    er_win,
-    alpha,
     final,
     raw_hi_arg,
     raw_lo_arg,
@@ -463,7 +436,6 @@ def scan(
     the noise instead of locking into one endless hit; crossings are tested against the current
     threshold (the table records the one at the hit's start).
     """
-    nv = x.shape[0]
     cap = out.shape[0]
     n_out = 0
     in_hit = st[S_IN_HIT] != 0.0
@@ -471,11 +443,6 @@ def scan(
     ms = st[S_MS]
     lock = np.int64(st[S_LOCK])
     floating = float_factor > 0.0
-    cs = np.empty(3 * (pick_pre + pick_post + 1))
-    cq = np.empty(3 * (pick_pre + pick_post + 1))
-    inv = np.zeros(pick_pre + pick_post + 2)
-    for m in range(1, inv.size):
-        inv[m] = 1.0 / m
     wbuf = np.empty(_BURST)
     # Fixed threshold: the idle scan compares raw samples with the threshold in sample units
     # (slightly widened; a candidate is confirmed in volts, so the result is the exact test's).
@@ -540,17 +507,6 @@ def scan(
                 st[S_RMS] = np.sqrt(q / (g - lo))
             else:
                 st[S_RMS] = np.nan
-            if pick_pre >= 0:
-                plo = max(g - pick_pre, vs)
-                phi = min(g + pick_post, vs + nv)
-                ia, ih, ie = _pick(x, plo - vs, phi - vs, zero, scale, er_win, alpha, cs, cq, inv)
-                st[S_AIC] = plo + ia if ia >= 0 else -1.0
-                st[S_HINK] = plo + ih if ih >= 0 else -1.0
-                st[S_ER] = plo + ie if ie >= 0 else -1.0
-            else:  # the caller picks afterwards (pick_windows)
-                st[S_AIC] = -1.0
-                st[S_HINK] = -1.0
-                st[S_ER] = -1.0
             vprev = v
             g += 1
             continue

@@ -401,7 +401,9 @@ def _scan_all(
     post = max(1, _samples(st_.picker_post, rate))
     er_win = max(1, _samples(st_.er_window, rate))
     alpha_f = 0.0 if st_.floating is None else 1.0 / max(1.0, st_.float_time_constant * rate)
-    look_back = max(rms_win, pre, 1)  # at least the sample before a chunk (counts)
+    # the sample before a chunk (counts), the noise RMS window and the pickers' pretrigger are
+    # kept resident until the next chunk has used them
+    look_back = max(rms_win, pre, 1)
     state = K.new_state(noise * noise)
     thr_v = 0.0 if st_.threshold is None else st_.threshold
     raw_hi, raw_lo = K.raw_bounds(x.dtype, st_.zero, st_.scale, thr_v)
@@ -417,7 +419,7 @@ def _scan_all(
         for s in starts:
             e = min(n, s + chunk)
             vs = max(0, s - look_back)
-            view = x[vs : min(n, e + post)]
+            view = x[vs:e]
             g = s
             final = e == n
             while True:
@@ -438,17 +440,13 @@ def _scan_all(
                     hlt,
                     max_dur,
                     rms_win,
-                    -1,  # the picks: after the chunk, in parallel (_pick_rows)
-                    post,
-                    er_win,
-                    st_.hinkley_alpha,
                     final,
                     raw_hi,
                     raw_lo,
                 )
                 if n_out:
                     rows = out[:n_out].copy()
-                    _pick_rows(rows, x, view, vs, n, pre, post, er_win, st_)
+                    _pick_rows(rows, x, pre, post, er_win, st_)  # after the chunk, in parallel
                     parts.append(rows)
                 if g >= e and not (final and state[K.S_IN_HIT] != 0.0):
                     break
@@ -465,30 +463,21 @@ def _scan_all(
 _PARALLEL_LOCK = threading.Lock()
 
 
-def _pick_rows(rows, x, view, vs: int, n: int, pre: int, post: int, er_win: int, st_) -> None:
+def _pick_rows(rows, x, pre: int, post: int, er_win: int, st_) -> None:
     """Fill the AIC, Hinkley and energy-ratio columns of ``rows`` (global sample indices).
 
-    Each hit's window is ``[first - pre, first + post)`` clipped to the recording, whatever the
-    chunking (the view of a chunk reaches ``pre`` back and ``post`` ahead). The windows inside
-    ``view`` are picked there, in parallel (:func:`~aetools.hits._kernel.pick_windows`); a hit
-    that started in an earlier chunk (at most one per chunk) is picked on its own window of
-    ``x``.
+    Each hit's window is ``[first - pre, first + post)`` of the recording ``x``, clipped to its
+    ends, whatever the chunking; the windows are picked in parallel
+    (:func:`~aetools.hits._kernel.pick_windows`).
     """
     first = rows[:, K.O_FIRST].astype(np.int64)
     lo = np.maximum(first - pre, 0)
-    hi = np.minimum(first + post, n)
-    inside = (lo >= vs) & (hi <= vs + view.shape[0])
+    hi = np.minimum(first + post, x.shape[0])
     res = np.empty((len(rows), 3), dtype=np.int64)
-    a = st_.zero, st_.scale, er_win, st_.hinkley_alpha
-    nt = numba.get_num_threads()
-    if inside.any():
-        sub = np.empty((int(inside.sum()), 3), dtype=np.int64)
-        with _PARALLEL_LOCK:  # numba's workqueue layer aborts on concurrent parallel calls
-            K.pick_windows(view, lo[inside] - vs, hi[inside] - vs, *a, sub, nt)
-        res[inside] = sub
-    for i in np.flatnonzero(~inside):
-        w = np.asarray(x[lo[i] : hi[i]])
-        K.pick_windows(w, np.zeros(1, np.int64), hi[i : i + 1] - lo[i], *a, res[i : i + 1], 1)
+    with _PARALLEL_LOCK:  # numba's workqueue layer aborts on concurrent parallel calls
+        K.pick_windows(
+            x, lo, hi, st_.zero, st_.scale, er_win, st_.hinkley_alpha, res, numba.get_num_threads()
+        )
     for j, col in enumerate((K.O_AIC, K.O_HINK, K.O_ER)):
         rows[:, col] = np.where(res[:, j] >= 0, lo + res[:, j], -1.0)
 
