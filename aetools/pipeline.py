@@ -196,15 +196,25 @@ def _waveform_path(
             f"the input was taken for a raw AE waveform, but {exc}; take it as an energy "
             "signal with signal_kind='energy' (--signal-kind energy)"
         ) from None
+    from aetools.hits.vallen import acquisition_options
+
+    # a .tradb's hits at the acquisition's threshold and timing, as `aetools hits` finds them
+    acq, acq_notes = acquisition_options(signal)
+    if threshold is not None or threshold_db is not None:
+        acq = {k: v for k, v in acq.items() if k not in ("threshold", "threshold_db", "floating")}
+        acq_notes.append("threshold as given")
     hits = detect_hits(
         signal,
-        threshold=threshold,
+        threshold=threshold if threshold is not None else acq.pop("threshold", None),
         threshold_db=threshold_db,
         preamp_gain_db=preamp_gain_db,
         scale=scale,
         check_kind=False,  # the path was chosen by (or forced past) the same test
         progress=progress,
+        **acq,
     )
+    if acq_notes:
+        hits.attrs["acquisition"] = acq_notes
     thr_v = hits.attrs["settings"]["threshold"]
     env = energy_envelope(signal, envelope, method=envelope_method, scale=scale)  # type: ignore[arg-type]
     return env, hits, float(thr_v) ** 2

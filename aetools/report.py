@@ -89,6 +89,7 @@ def _waveform_lines(result: AnalysisResult) -> list[str]:
     )
     if result.hits is not None:
         lines.append(f"  hits        : {format_hits_line(result.hits)}")
+        lines.extend(f"                {n}" for n in result.hits.attrs.get("acquisition", ()))
     return lines
 
 

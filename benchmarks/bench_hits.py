@@ -126,7 +126,8 @@ def _rss_child(path: str, n: int, detect_kw: str) -> None:
     base = _vm("VmHWM")
     h = detect_hits(sig, threshold_db=THRESHOLD_DB, scale=LSB, **kw)
     peak = _vm("VmHWM")
-    print(json.dumps({"n": n, "hits": len(h), "base_mb": base, "peak_mb": peak}))
+    table = float(h.memory_usage(index=True, deep=True).sum()) / 2**20
+    print(json.dumps({"n": n, "hits": len(h), "base_mb": base, "peak_mb": peak, "table_mb": table}))
 
 
 def _measure(name: str, n: int, tmp: str, repeat: int) -> dict:
@@ -139,6 +140,10 @@ def _measure(name: str, n: int, tmp: str, repeat: int) -> dict:
     path = os.path.join(tmp, f"{name}.npy")
     t = time.perf_counter()
     bursts = write_synthetic_npy(path, n, fs=FS, lsb=LSB, **spec["gen"])
+    # written to disk before any timing: the kernel's writeback of the fresh pages would
+    # otherwise run during the measurements (it took a core of two here)
+    with open(path, "rb+") as f:
+        os.fsync(f.fileno())
     print(
         f"{name}: wrote {n:.3g} int16 samples, {len(bursts)} bursts "
         f"({time.perf_counter() - t:.1f} s)"
@@ -299,8 +304,12 @@ def _table(r: dict) -> None:
             f"(after imports {m['base_mb']:.0f} MB) |"
         )
     growth = r["rss"][1]["peak_mb"] - r["rss"][0]["peak_mb"]
+    table = r["rss"][1]["table_mb"] - r["rss"][0]["table_mb"]
     times = r["rss"][1]["n"] / r["rss"][0]["n"]
-    print(f"| **peak RSS growth, x{times:.3g} length** | **{growth:+.0f} MB** |")
+    print(
+        f"| **peak RSS growth, x{times:.3g} length** | **{growth:+.0f} MB** (the hit table's "
+        f"own growth: {table:+.1f} MB) |"
+    )
 
 
 def main() -> None:

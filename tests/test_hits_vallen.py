@@ -122,6 +122,34 @@ def test_settings_come_from_the_files(pair, tmp_path):
     assert "DDT 1000 us" in res.output and "Vallen settings from other.pridb" in res.output
 
 
+def test_analyze_reads_a_tradb_as_the_hardware_set_it_up(pair):
+    """`aetools analyze rec.tradb`: its records, with zeros between them (95 % of the samples
+    here), are a waveform (main called them an energy: 0.003 crossings per sample of the
+    whole record, and gave "AE type I, confidence 0.81" for the zeros and bursts), and the hits
+    are found at the acquisition's threshold and DDT, as `aetools hits` finds them (main: 6 x
+    the noise); a threshold given replaces the acquisition's."""
+    import aetools
+    from aetools.hits.kind import signal_kind
+    from aetools.report import header_lines
+
+    kind = signal_kind(load_tradb(pair.tradb))
+    assert kind.is_waveform and kind.crossing_rate > 0.1
+    r = aetools.analyze(str(pair.tradb), channel=1, fits=False, lyapunov=False, classify=False)
+    st = r.hits.attrs["settings"]
+    assert st["threshold"] == pytest.approx(pair.settings["threshold"], rel=1e-3)
+    assert (st["timing"], st["hdt"], st["hlt"]) == ("ddt", 250e-6, 2e-3)
+    assert len(r.hits) == len(pair.hardware) == len(detect_tradb_hits(pair.tradb))
+    text = "\n".join(header_lines(r))
+    assert "acquisition settings from rec.pridb and rec.tradb: channel 1: threshold 40.0" in text
+    given = aetools.analyze(
+        str(pair.tradb), channel=1, threshold_db=55.0, fits=False, lyapunov=False, classify=False
+    )
+    assert given.hits.attrs["settings"]["threshold_db"] == pytest.approx(55.0)
+    assert given.hits.attrs["settings"]["timing"] == "ddt"  # the timing stays the hardware's
+    assert "threshold as given" in "\n".join(header_lines(given))
+    assert len(given.hits) < len(r.hits)
+
+
 def test_redetection_reproduces_the_hardware_catalogue(pair, tmp_path):
     """The Done-when check: every hardware hit matched, amplitude, duration and energy within
     1 %, the counts equal (Vallen's half-wave rule), arrival < 5 us; the crossing rule counts

@@ -340,7 +340,7 @@ def test_signal_input_keeps_its_channel():
 def test_kind_statistics_equal_numpy_s(x):
     """The one-pass kernel of signal_kind (no float64 copy, no branches) against the numpy
     definitions: the negative fraction of the non-zero samples, |mean| / RMS, and the sign
-    changes between consecutive non-zero samples per sample."""
+    changes between consecutive non-zero samples per non-zero sample."""
     from aetools.hits.kind import signal_kind
 
     v = np.asarray(x, dtype=np.float64)
@@ -350,4 +350,4 @@ def test_kind_statistics_equal_numpy_s(x):
     k = signal_kind(x)
     assert k.negative_fraction == np.count_nonzero(v < 0) / np.count_nonzero(v)
     assert k.mean_over_rms == pytest.approx(abs(v.mean()) / rms, rel=1e-12)
-    assert k.crossing_rate == np.count_nonzero(sg[1:] != sg[:-1]) / (v.size - 1)
+    assert k.crossing_rate == np.count_nonzero(sg[1:] != sg[:-1]) / (sg.size - 1)

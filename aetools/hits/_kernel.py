@@ -226,6 +226,20 @@ def _first_candidate(x, j0, j1, hi, lo):
     return j + _first_in(x[j:j1], hi, lo)
 
 
+@njit(cache=True, nogil=True)
+def quiet_end(x, a, b, hi, lo, gap):
+    """The first ``c`` with ``a + gap <= c <= b`` such that no sample of ``x[c - gap:c]``
+    crosses the threshold (``x >= hi or x <= lo``, raw), else -1 (:func:`_first_candidate`
+    from one crossing to the next)."""
+    p = a
+    while p + gap <= b:
+        j = _first_candidate(x, p, p + gap, hi, lo)
+        if j >= p + gap:
+            return p + gap
+        p = j + 1
+    return -1
+
+
 @njit(cache=True, nogil=True, fastmath={"reassoc"})
 def _sums(x, j0, j1, zero, scale):
     """Sums of ``d^2`` and ``|d|``, ``d = (x - zero) scale``, over ``x[j0:j1]``, in vector lanes.

@@ -453,15 +453,19 @@ def detect_hits(
     if x.ndim != 1:
         raise ParameterError(f"a 1-D waveform is needed, got shape {x.shape}")
     rate = signal.fs
-    if opts.check_kind:
-        _check_waveform(signal)
-    check_timing_resolution(opts.rules, rate)
-    d_scale, zero, note = default_scale(signal)
-    if scale is None:
-        scale = d_scale
-        if x.dtype.kind != "f":
-            log.info("%s", note)
-    floor = estimate_noise_floor(signal, zero, scale, lv.noise)
+    kind_verdict = _kind_check(signal, opts.check_kind)
+    try:
+        check_timing_resolution(opts.rules, rate)
+        d_scale, zero, note = default_scale(signal)
+        if scale is None:
+            scale = d_scale
+            if x.dtype.kind != "f":
+                log.info("%s", note)
+        floor = estimate_noise_floor(signal, zero, scale, lv.noise)
+    except Exception:
+        kind_verdict()  # an input that is not a waveform says so first
+        raise
+    kind_verdict()
     noise = floor.rms
     if threshold_db is not None:
         threshold = db_to_volts(threshold_db, preamp_gain_db)
@@ -581,6 +585,23 @@ def _check_waveform(signal: Signal) -> None:
         )
 
 
+#: Samples from which the input check runs beside the noise estimate.
+_SIDE_BY_SIDE = 2**21
+
+
+def _kind_check(signal: Signal, check: bool):
+    """:func:`_check_waveform` of ``signal`` (with ``check``): at once for a short recording or
+    one thread, else started on another thread; returns what to call for its verdict (raises
+    its InputError)."""
+    workers = max(1, numba.get_num_threads())
+    if not check:
+        return lambda: None
+    if workers == 1 or signal.n < _SIDE_BY_SIDE:
+        _check_waveform(signal)
+        return lambda: None
+    return _pool(workers).submit(_check_waveform, signal).result
+
+
 def check_timing_resolution(rules: HitTiming, rate: float) -> None:
     """Refuse a PDT, HDT, HLT or DDT shorter than one sampling interval (``rate`` in Hz):
     rounded to whole samples it would be 0 (a PDT of 0 takes the first crossing as the peak,
@@ -606,53 +627,198 @@ def check_timing_resolution(rules: HitTiming, rate: float) -> None:
 
 
 def _scan_all(
-    x: np.ndarray, rate: float, st_: HitSettings, noise: float, chunk: int, progress: bool
+    x: np.ndarray,
+    rate: float,
+    st_: HitSettings,
+    noise: float,
+    chunk: int,
+    progress: bool,
+    segments: int | None = None,
 ) -> np.ndarray:
+    """The scan's rows (pickers filled in) of the whole recording, in order.
+
+    With a fixed threshold and several threads the recording is cut into ``segments``
+    (default: :data:`SEGMENTS_PER_THREAD` per ``numba.get_num_threads()``, each at least
+    :data:`MIN_SEGMENT` samples) at quiet gaps (:func:`quiet_cuts`), where the serial scan's
+    state is known to be the fresh one; the segments are scanned and picked on the threads, and
+    their rows are those of the serial scan. Otherwise (a floating threshold, whose running
+    noise level carries the whole history; one thread; no gap found) one serial scan, with the
+    pickers on the other threads."""
     n = x.shape[0]
-    rms_win = _samples(st_.rms_window, rate)
-    pre = _samples(st_.pretrigger, rate)
-    post = max(1, _samples(st_.picker_post, rate))
-    er_win = max(1, _samples(st_.er_window, rate))
-    # the sample before a chunk (counts), the noise RMS window and the pickers' pretrigger are
-    # kept resident until the next chunk has used them
-    look_back = max(rms_win, pre, 1)
-    state = K.new_state(noise * noise, st_.zero)
     par, bounds = _scan_params(x, rate, st_)
-    parts: list[np.ndarray] = []
-    out = np.empty((_OUT_CAPACITY, K.N_OUT))
-    picker = _Pickers(x, pre, post, er_win, st_)
+    workers = max(1, numba.get_num_threads())
+    if segments is None:
+        segments = min(SEGMENTS_PER_THREAD * workers, n // MIN_SEGMENT) if workers > 1 else 1
+    cuts = [0, n]
+    if segments > 1 and st_.floating is None:
+        cuts = quiet_cuts(x, par, bounds, segments)
     bar = None
     if progress:
         from tqdm import tqdm
 
         bar = tqdm(total=n, unit="sample", unit_scale=True, desc="hits", leave=False)
     try:
-        for s in range(0, n, chunk):
-            e = min(n, s + chunk)
-            vs = max(0, s - look_back)
-            view = x[vs:e]
-            g = s
-            while True:
-                stop = min(e, g + _SCAN_STRETCH)
-                final = stop == n
-                n_out, g = K.scan(view, vs, g, stop, state, out, par, bounds, final)
-                if n_out:
-                    rows = out[:n_out].copy()
-                    picker.submit(rows)
-                    parts.append(rows)
-                if g >= e and not (final and state[K.S_IN_HIT] != 0.0):
-                    break
-            # Pages before the next chunk's look-back are not needed again, once the pickers
-            # are through with them.
-            picker.release_after(x[vs : max(vs, e - look_back)])
-            if bar is not None:
-                bar.update(e - s)
-        picker.finish()
+        if len(cuts) == 2:
+            parts = _scan_serial(x, rate, st_, noise, chunk, par, bounds, bar)
+        else:
+            parts = _scan_segments(x, rate, st_, chunk, par, bounds, cuts, bar)
     finally:
-        picker.close()
         if bar is not None:
             bar.close()
     return np.concatenate(parts) if parts else np.empty((0, K.N_OUT))
+
+
+#: Segments per thread of a parallel scan (more than one: a thread that finishes a quiet
+#: segment takes the next), and the fewest samples in a segment.
+SEGMENTS_PER_THREAD = 4
+MIN_SEGMENT = 2**20
+SEGMENT_CHUNK_DIVISOR = 2
+#: The largest page-cache folio a fault maps at once (2 MiB: a PMD), released around a
+#: segment's pages.
+_FOLIO_BYTES = 1 << 21
+
+
+def quiet_gap(par: np.ndarray) -> int:
+    """Samples below the threshold after which the scan's state is the fresh one
+    (:func:`~aetools.hits._kernel.new_state`) whatever came before: an open hit has ended (its
+    last crossing lies before the gap: it ends HDT after it), its lockout of HLT has run out,
+    and the noise-RMS window of the next hit lies inside the gap (it would stop at the previous
+    hit's last crossing). Under DDT timing the kernel's HDT and HLT are DDT and rearm time."""
+    hdt, hlt, rms_win = (int(par[k]) for k in (K.P_HDT, K.P_HLT, K.P_RMS_WIN))
+    return max(hdt + hlt, rms_win) + 2
+
+
+def quiet_cuts(x: np.ndarray, par: np.ndarray, bounds: np.ndarray, segments: int) -> list[int]:
+    """``[0, c_1, ..., n]``: segment borders near ``k n / segments``, each the first sample
+    after the first :func:`quiet_gap` of samples below the fixed threshold from there on
+    (:func:`~aetools.hits._kernel.quiet_end`); a target with no gap before the next one gives
+    no cut. A scan started at a cut with a fresh state finds the hits of the serial scan."""
+    n = x.shape[0]
+    gap = quiet_gap(par)
+    cuts = [0]
+    for k in range(1, segments):
+        a = max(k * n // segments, cuts[-1])
+        b = min(n, (k + 1) * n // segments)
+        c = int(K.quiet_end(x, a, b, bounds[0], bounds[1], gap))
+        release(x, x[a : max(a, c)])
+        if 0 < c < n and c > cuts[-1]:
+            cuts.append(c)
+    cuts.append(n)
+    return cuts
+
+
+def _look_back(rate: float, st_: HitSettings) -> int:
+    """Samples kept before a chunk: the sample before it (counts), the noise RMS window and
+    the pickers' pretrigger."""
+    return max(_samples(st_.rms_window, rate), _samples(st_.pretrigger, rate), 1)
+
+
+def _scan_range(
+    x: np.ndarray,
+    s0: int,
+    s1: int,
+    state: np.ndarray,
+    scan_args: tuple,
+    chunk: int,
+    look_back: int,
+    on_rows,
+    on_chunk,
+) -> list[np.ndarray]:
+    """Scan global samples ``[s0, s1)`` chunk by chunk from ``state`` (``scan_args``: the
+    kernel's ``out, par, bounds`` and whether ``s1`` ends the recording); ``on_rows(rows)`` for
+    each stretch's hits, ``on_chunk(vs, s, e)`` after each chunk ``[s, e)`` of the view that
+    starts at ``vs``."""
+    out, par, bounds, last = scan_args
+    parts: list[np.ndarray] = []
+    for s in range(s0, s1, chunk):
+        e = min(s1, s + chunk)
+        vs = max(0, s - look_back)
+        view = x[vs:e]
+        g = s
+        while True:
+            stop = min(e, g + _SCAN_STRETCH)
+            final = last and stop == s1
+            n_out, g = K.scan(view, vs, g, stop, state, out, par, bounds, final)
+            if n_out:
+                rows = out[:n_out].copy()
+                on_rows(rows)
+                parts.append(rows)
+            if g >= e and not (final and state[K.S_IN_HIT] != 0.0):
+                break
+        on_chunk(vs, s, e)
+    return parts
+
+
+def _scan_serial(x, rate, st_, noise, chunk, par, bounds, bar) -> list[np.ndarray]:
+    """One scan of the whole recording; the pickers on the other threads (:class:`_Pickers`)."""
+    look_back = _look_back(rate, st_)
+    state = K.new_state(noise * noise, st_.zero)
+    out = np.empty((_OUT_CAPACITY, K.N_OUT))
+    picker = _Pickers(x, rate, st_)
+
+    def on_chunk(vs: int, s: int, e: int) -> None:
+        # Pages before the next chunk's look-back are not needed again, once the pickers are
+        # through with them.
+        picker.release_after(x[vs : max(vs, e - look_back)])
+        if bar is not None:
+            bar.update(e - s)
+
+    try:
+        parts = _scan_range(
+            x, 0, x.shape[0], state, (out, par, bounds, True), chunk, look_back,
+            picker.submit, on_chunk,
+        )  # fmt: skip
+        picker.finish()
+    finally:
+        picker.close()
+    return parts
+
+
+def _scan_segments(x, rate, st_, chunk, par, bounds, cuts, bar) -> list[np.ndarray]:
+    """The segments ``[cuts[i], cuts[i + 1])`` scanned and picked on the pickers' pool, each
+    from a fresh state (:func:`quiet_cuts`); their rows in order."""
+    look_back = _look_back(rate, st_)
+    n = x.shape[0]
+    lock = threading.Lock()
+    picker = _Pickers(x, rate, st_)
+    pad = _FOLIO_BYTES // x.itemsize
+
+    def segment(s0: int, s1: int) -> list[np.ndarray]:
+        state = K.new_state(0.0, st_.zero)
+        out = np.empty((_OUT_CAPACITY, K.N_OUT))
+
+        def on_chunk(vs: int, s: int, e: int) -> None:
+            # from `pad` before the view: a fault maps the page cache's folio around the page
+            # touched, pages before the view included (the serial scan releases a chunk late)
+            release(x, x[max(0, vs - pad) : max(vs, e - look_back)])
+            if bar is not None:
+                with lock:
+                    bar.update(e - s)
+
+        parts = _scan_range(
+            x, s0, s1, state, (out, par, bounds, s1 == n), chunk, look_back,
+            picker.pick, on_chunk,
+        )  # fmt: skip
+        if s1 < n and state[K.S_IN_HIT] != 0.0:  # pragma: no cover - quiet_gap's guarantee
+            raise RuntimeError(f"a hit is open at the quiet cut {s1}")
+        return parts
+
+    workers = max(1, numba.get_num_threads())
+    # a thread releases its pages every SEGMENT_CHUNK_DIVISOR-th of a chunk: what the threads
+    # hold together does not depend on the segments' length (a chunk each would)
+    chunk = max(1, chunk // SEGMENT_CHUNK_DIVISOR)
+    pool = _pool(workers)
+    futures = [pool.submit(segment, a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
+    try:
+        parts = [rows for f in futures for rows in f.result()]
+    finally:
+        for f in futures:
+            f.cancel() or f.exception()
+    # A thread's last pages and the pickers' windows beyond its segment's end lie in the next
+    # one, which may have been released already: release around the cuts once all are done.
+    for c in cuts[1:-1]:
+        release(x, x[max(0, c - pad) : c + pad])
+    return parts
 
 
 class _Pickers:
@@ -664,14 +830,18 @@ class _Pickers:
     Each hit's window is ``[first - pre, first + post)`` of the recording ``x``, clipped to its
     ends, whatever the chunking (:func:`~aetools.hits._kernel.pick_rows`)."""
 
-    def __init__(self, x: np.ndarray, pre: int, post: int, er_win: int, st_: HitSettings):
-        self.x, self.pre, self.post, self.er_win, self.st = x, pre, post, er_win, st_
+    def __init__(self, x: np.ndarray, rate: float, st_: HitSettings):
+        self.x, self.st = x, st_
+        self.pre = _samples(st_.pretrigger, rate)
+        self.post = max(1, _samples(st_.picker_post, rate))
+        self.er_win = max(1, _samples(st_.er_window, rate))
         self.workers = max(1, numba.get_num_threads())
         self.pool = _pool(self.workers) if self.workers > 1 else None
         self.running: list[Future] = []
         self.pending: list[tuple[list[Future], np.ndarray]] = []
 
-    def _pick(self, rows: np.ndarray) -> None:
+    def pick(self, rows: np.ndarray) -> None:
+        """Fill in the picks of ``rows`` in this thread."""
         st_ = self.st
         P.pick_rows(
             self.x, rows, self.pre, self.post, st_.zero, st_.scale, self.er_win, st_.hinkley_alpha
@@ -680,13 +850,13 @@ class _Pickers:
     def submit(self, rows: np.ndarray) -> None:
         """Pick the windows of ``rows`` (filled in place), in one part per worker."""
         if self.pool is None:
-            self._pick(rows)
+            self.pick(rows)
             return
         k = len(rows)
         cuts = [k * i // self.workers for i in range(self.workers + 1)]
         for a, b in zip(cuts[:-1], cuts[1:], strict=True):
             if b > a:
-                self.running.append(self.pool.submit(self._pick, rows[a:b]))
+                self.running.append(self.pool.submit(self.pick, rows[a:b]))
 
     def release_after(self, part: np.ndarray) -> None:
         """Release the pages of ``part`` once the pickers submitted so far are done; those
@@ -802,6 +972,7 @@ def hits_summary(hits: pd.DataFrame) -> dict[str, Any]:
         "noise": a.get("noise"),
         "scale_note": a.get("scale_note"),
         "message": a.get("message"),
+        "acquisition": a.get("acquisition"),
     }
     for col in ("amplitude_db", "duration", "energy", "counts", "rise_time"):
         x = hits[col].to_numpy(dtype=np.float64) if len(hits) else np.empty(0)

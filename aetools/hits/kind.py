@@ -11,9 +11,11 @@ its leading samples (after removing a uint8 WAV's zero level):
    of a noiseless or coarsely quantised record, have no sign and are not counted);
 2. **zero-mean**: ``|mean| <= MAX_MEAN_OVER_RMS * RMS`` (RMS about zero): a signed signal
    with a large offset is a shifted energy signal, not an oscillation;
-3. **oscillating**: at least :data:`MIN_CROSSING_RATE` sign changes per sample (the carrier
-   crosses zero twice a period; a detrended random walk crosses ~sqrt(n) times in n samples,
-   i.e. 1e-3 per sample at n = 1e6).
+3. **oscillating**: at least :data:`MIN_CROSSING_RATE` sign changes per non-zero sample (the
+   carrier crosses zero twice a period; a detrended random walk crosses ~sqrt(n) times in n
+   samples, i.e. 1e-3 per sample at n = 1e6). Zeros are left out here too: the gaps between a
+   ``.tradb``'s transient records are zeros (95 % of a record of 8 hits in 0.16 s), and per
+   sample of the whole record its carrier crossed 0.003 times per sample.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ MIN_NEGATIVE_FRACTION = 0.2
 MAX_MEAN_OVER_RMS = 0.2
 MIN_CROSSING_RATE = 0.01
 #: Leading samples examined.
-KIND_SAMPLES = 2**22
+KIND_SAMPLES = 2**20
 
 
 @dataclass(frozen=True)
@@ -52,7 +54,8 @@ class SignalKind:
         """One line: what was seen, and the path taken."""
         stats = (
             f"{100 * self.negative_fraction:.0f}% negative samples, |mean| = "
-            f"{self.mean_over_rms:.2g} RMS, {self.crossing_rate:.3g} zero crossings per sample"
+            f"{self.mean_over_rms:.2g} RMS, {self.crossing_rate:.3g} zero crossings per "
+            "non-zero sample"
         )
         how = "as requested" if self.forced else "detected"
         if self.is_waveform:
@@ -81,7 +84,7 @@ def signal_kind(signal: Signal | np.ndarray, *, force: str | None = None) -> Sig
     rms = float(np.sqrt(squares / n)) if n else 0.0
     neg = n_neg / n_signed if n_signed else 0.0
     mor = abs(total / n) / rms if rms > 0 else float("inf")
-    zcr = n_cross / max(n - 1, 1)
+    zcr = n_cross / max(n_signed - 1, 1)
     wave = neg >= MIN_NEGATIVE_FRACTION and mor <= MAX_MEAN_OVER_RMS and zcr >= MIN_CROSSING_RATE
     kind = force if force is not None else ("waveform" if wave else "energy")
     return SignalKind(
@@ -168,7 +171,7 @@ def input_path(signal: Signal | np.ndarray, *, force: str | None = None) -> Inpu
     k = signal_kind(signal, force=force)
     stats = (
         f"{100 * k.negative_fraction:.3g} % negative samples, |mean| = {k.mean_over_rms:.2g} RMS, "
-        f"{k.crossing_rate:.3g} zero crossings per sample"
+        f"{k.crossing_rate:.3g} zero crossings per non-zero sample"
     )
     how = "as requested" if k.forced else "detected"
     if k.is_waveform:
@@ -185,7 +188,7 @@ def input_path(signal: Signal | np.ndarray, *, force: str | None = None) -> Inpu
                 k.negative_fraction >= MIN_NEGATIVE_FRACTION
             ),
             f"zero-mean (|mean| <= {MAX_MEAN_OVER_RMS} RMS)": k.mean_over_rms <= MAX_MEAN_OVER_RMS,
-            f"oscillating (>= {MIN_CROSSING_RATE} crossings per sample)": (
+            f"oscillating (>= {MIN_CROSSING_RATE} crossings per non-zero sample)": (
                 k.crossing_rate >= MIN_CROSSING_RATE
             ),
         }

@@ -52,7 +52,7 @@ import numpy as np
 from numba import njit
 
 from aetools.errors import ParameterError
-from aetools.io.chunks import release
+from aetools.io.chunks import release, unmapped_reader
 
 log = logging.getLogger(__name__)
 
@@ -184,7 +184,7 @@ def noise_from_pretriggers(
     )
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, fastmath={"reassoc"})
 def _mean_squares(x, starts, m, zero, scale, out):  # pragma: no cover - numba
     for w in range(starts.shape[0]):
         s = 0.0
@@ -208,17 +208,27 @@ def _window_starts(nb: int, m: int, max_windows: int) -> np.ndarray:
 
 def _read_windows(values: np.ndarray, m: int, max_windows: int) -> tuple[np.ndarray, np.ndarray]:
     """(window starts, their samples ``(K, m)`` in the samples' dtype) of the windows of
-    :func:`_window_starts`, read run by run. Of a memory map, each run's pages and 1 MiB on
-    either side are released at once: a page fault maps more of the page cache than the page
-    touched (128 runs left 70 MB resident without it, +2-3 MB with it)."""
+    :func:`_window_starts`, read run by run. A memory map of a file is read with ``pread``
+    (:func:`aetools.io.chunks.unmapped_reader`: no page is mapped, none released); of other
+    memory maps each run's pages and 1 MiB on either side are released at once (a page fault
+    maps more of the page cache than the page touched: 128 runs left 70 MB resident without
+    it, +2-3 MB with it)."""
     nb = values.shape[0] // m
     starts = _window_starts(nb, m, max_windows)
     per = nb if nb <= max_windows else max(1, max_windows // REGIONS)  # windows per run
     buf = np.empty((starts.size, m), dtype=values.dtype)
-    for b in range(0, starts.size, per):
-        a0, a1 = int(starts[b]), int(starts[min(b + per, starts.size) - 1]) + m
-        buf[b : b + per] = np.asarray(values[a0:a1]).reshape(-1, m)
-        _release_around(values, a0, a1)
+    read = unmapped_reader(values)
+    try:
+        for b in range(0, starts.size, per):
+            a0, a1 = int(starts[b]), int(starts[min(b + per, starts.size) - 1]) + m
+            if read is not None:
+                buf[b : b + per] = read(a0, a1).reshape(-1, m)
+            else:
+                buf[b : b + per] = np.asarray(values[a0:a1]).reshape(-1, m)
+                _release_around(values, a0, a1)
+    finally:
+        if read is not None:
+            read.close()
     return starts, buf
 
 

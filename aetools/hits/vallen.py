@@ -86,6 +86,22 @@ def settings_options(
     return opts, notes
 
 
+def acquisition_options(signal: Signal) -> tuple[dict[str, Any], list[str]]:
+    """:func:`detect_hits` options from the acquisition settings of a waveform read from a
+    ``.tradb`` (:func:`aetools.io.vallen.load_tradb`: ``source["format"] == "tradb"``): the
+    threshold of its records, DDT, rearm time and hit timeout of the ``.pridb`` beside it
+    (:func:`settings_options`), and lines saying where they came from. ``({}, [])`` for any
+    other signal."""
+    src = signal.source
+    if src.get("format") != "tradb" or not src.get("path") or src.get("channel") is None:
+        return {}, []
+    vs = read_vallen_settings(src["path"])
+    cs = vs.channel(int(src["channel"]))
+    opts, notes = settings_options(cs, bool(vs.continuous_mode), {})
+    names = " and ".join(Path(s.split(" (")[0]).name for s in vs.sources) or "the records"
+    return opts, [f"acquisition settings from {names}: {cs.describe()}", *vs.notes, *notes]
+
+
 def _separation(opts: dict[str, Any], fs: float) -> int:
     """Zeros between segments: the hit end and lockout, and the windows before a hit."""
     if opts.get("timing", "hdt") == "ddt":

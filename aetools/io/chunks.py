@@ -12,6 +12,7 @@ use it to keep peak RSS at about one chunk.
 from __future__ import annotations
 
 import mmap
+import os
 from collections.abc import Iterator
 
 import numpy as np
@@ -48,6 +49,34 @@ def release(values: np.ndarray, part: np.ndarray) -> None:
     start -= start % _PAGE
     if 0 <= start < stop:
         mm.madvise(mmap.MADV_DONTNEED, start, stop - start)
+
+
+def unmapped_reader(values: np.ndarray):
+    """For a contiguous 1-D read-only ``np.memmap`` of a named file: a function ``read(a, b)``
+    that returns a copy of ``values[a:b]`` read with ``os.pread``, through the OS page cache
+    but without mapping its pages into the process (nothing to release afterwards, and the
+    pages already resident stay so); None for other arrays. Close it with ``read.close()``."""
+    found = _mapping(values)
+    name = getattr(values, "filename", None)
+    if found is None or not name or values.ndim != 1 or not values.flags.c_contiguous:
+        return None
+    _, base = found
+    off = int(getattr(values, "offset", 0))
+    pos0 = values.ctypes.data - base + (off - off % mmap.ALLOCATIONGRANULARITY)
+    try:
+        fd = os.open(name, os.O_RDONLY)
+    except OSError:
+        return None
+    size = values.itemsize
+
+    def read(a: int, b: int) -> np.ndarray:
+        raw = os.pread(fd, (b - a) * size, pos0 + a * size)
+        if len(raw) != (b - a) * size:  # pragma: no cover - the file shrank under the map
+            raise OSError(f"short read of {name} at sample {a}")
+        return np.frombuffer(raw, dtype=values.dtype)
+
+    read.close = lambda: os.close(fd)  # type: ignore[attr-defined]
+    return read
 
 
 def iter_chunks(
