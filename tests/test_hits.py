@@ -310,7 +310,7 @@ def test_screening_log_within_its_bound():
     out = v.astype(np.float32)
     _ln_screen_inplace(out, out.size)
     err = np.max(np.abs(out - np.log(v)))
-    assert err < 0.75 * LN_SCREEN_ERROR, err  # measured 6.8e-5; the bound is 1e-4
+    assert err < 0.75 * LN_SCREEN_ERROR, err  # the bound is 3e-5
 
 
 def _aic_pick_exact(la: np.ndarray, ra: np.ndarray, n: int) -> int:

@@ -77,28 +77,42 @@ _bits_f64 = _bitcast("_bits_f64", types.int64, types.float64, llvm_ir.DoubleType
 
 
 _F1 = np.float32(1.0)
-_F2 = np.float32(2.0)
-_F3 = np.float32(1.0 / 3.0)
 _F_HALF = np.float32(0.5)
 _F_SQRT2 = np.float32(_SQRT2)
 _F_LN2 = np.float32(_LN2)
+#: ln(1 + u) on u in [sqrt(1/2) - 1, sqrt(2) - 1): the degree-6 least-squares Chebyshev fit
+#: (near-minimax: 3.5e-6 at most on the interval, measured on 4e5 points), in float32.
+_LN_POLY = tuple(
+    np.float32(c)
+    for c in (
+        -7.986612869381737e-07,
+        1.000008366028234,
+        -0.4998235267586534,
+        0.33253109305833006,
+        -0.255229350557411,
+        0.22038761297951592,
+        -0.1376622774114108,
+    )
+)
+_C0, _C1, _C2, _C3, _C4, _C5, _C6 = _LN_POLY
 # A bound on |ln~(v) - ln(v)| of _ln_screen_inplace for doubles in [float32's tiny, _SCREEN_MAX]:
-# the rounding of v to float32 (2^-24 relative: 6e-8 in the logarithm), the series cut after s^3
-# (2 s^5 / 5 <= 6.2e-5 at |s| <= 0.1716) and the float32 arithmetic (~1e-7 with e ln 2 up to
-# 88); tests/test_hits.py measures the error on 10^6 values over the whole range (6.8e-5).
-LN_SCREEN_ERROR = 1e-4
+# the rounding of v to float32 (2^-24 relative: 6e-8 in the logarithm), the polynomial (3.5e-6)
+# and the float32 arithmetic (e ln 2 up to 88: ~1e-5); tests/test_hits.py measures the error on
+# 10^6 values over the whole range.
+LN_SCREEN_ERROR = 3e-5
 #: The largest variance (V^2) the float32 screen takes (float32's largest is 3.4e38); a window
 #: whose mean square exceeds it has its criterion evaluated exactly everywhere.
 _SCREEN_MAX = 1e37
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
 def _ln_screen_inplace(a, n):
     """``a[:n] = ln~(a[:n])`` (float32) to :data:`LN_SCREEN_ERROR` (absolute) for values that
     were doubles from float32's tiny to :data:`_SCREEN_MAX` rounded to float32: the exponent
-    exactly, the mantissa ``m`` in [sqrt(1/2), sqrt(2)) as ``2 atanh(s) = 2 s (1 + s^2 / 3 +
-    ...)``, ``s = (m - 1) / (m + 1)``, to ``s^3``, in float32 vector lanes (8 per AVX2
-    register)."""
+    exactly, the mantissa ``m`` in [sqrt(1/2), sqrt(2)) as the polynomial :data:`_LN_POLY` of
+    ``m - 1`` (no division), in float32 vector lanes (8 per AVX2 register). Multiplications and
+    additions may be fused ("contract"): the screen's values then depend on the CPU by float32
+    roundings, far inside the bound, and the pick (exact by construction) does not."""
     for i in range(n):
         b = _f32_bits(a[i])
         e = (b >> 23) - 127
@@ -106,8 +120,14 @@ def _ln_screen_inplace(a, n):
         big = m > _F_SQRT2
         m = m * _F_HALF if big else m
         e = e + 1 if big else e
-        t = (m - _F1) / (m + _F1)
-        a[i] = np.float32(e) * _F_LN2 + _F2 * t * (_F1 + t * t * _F3)
+        u = m - _F1
+        p = _C6 * u + _C5
+        p = p * u + _C4
+        p = p * u + _C3
+        p = p * u + _C2
+        p = p * u + _C1
+        p = p * u + _C0
+        a[i] = np.float32(e) * _F_LN2 + p
 
 
 _INF_KEY = 0x7FF0000000000000  # the key (and the bits) of +inf
@@ -148,8 +168,9 @@ def _aic_arg_min(la, ra, n, wl, wr, kf, f32, screen):
     ``bound = (n - 1) LN_SCREEN_ERROR``;
     only the ``k`` whose screened value is within ``2 bound`` of the screened minimum can hold
     the exact one (any other exceeds it by more than ``bound``), and those few are evaluated
-    exactly, in order (1.9 per window on average on the dense benchmark recording, whose
-    windows hold other bursts' codas). The result is the pick of the exact criterion
+    exactly, in order; when there is one, it is the screened minimum itself and needs no
+    exact logarithm (98 % of the dense benchmark recording's windows, whose windows hold other
+    bursts' codas: 1.02 candidates per window). The result is the pick of the exact criterion
     everywhere. ``wl``, ``wr``: work buffers of ``n``; ``kf[k] = k`` (float64: the loops
     vectorise without integer-to-float conversions). Without ``screen`` (variances beyond
     float32's range) every ``k`` is evaluated exactly."""
@@ -165,6 +186,11 @@ def _aic_arg_min(la, ra, n, wl, wr, kf, f32, screen):
         lo = _min_of(wl, 0, m)
         # rounding of the screened sums (float64, terms below 1e5) is far inside the bound
         lim = lo + 2.0 * (m * LN_SCREEN_ERROR + 1e-12 * abs(lo))
+        c = 0
+        for k in range(m):
+            c += 1 if wl[k] <= lim else 0
+        if c == 1:  # the screened minimum is the only candidate: the exact minimum is there
+            return _first_equal(wl, 0, m, lo)
     else:
         lim = np.inf
         for k in range(m):
