@@ -152,7 +152,10 @@ def _measure(name: str, n: int, tmp: str, repeat: int) -> dict:
     mm = np.load(path, mmap_mode="r")
     sig = Signal(mm, dt=1 / FS, source={"time_unit": "s"})
     np.asarray(mm).sum()  # page cache warm
-    detect_hits(Signal(mm[:100_000], dt=1 / FS), **kw)  # jit
+    # one untimed run of the whole recording: every kernel compiled or loaded from numba's
+    # cache (the parallel scan's only run on long recordings), the threads started (a warm-up
+    # on a short piece left the first two timed runs 1.3-1.8 x the others)
+    detect_hits(sig, **kw)
     hits = None
 
     def run():
