@@ -15,9 +15,10 @@ Two synthetic recordings (``aetools.hits.synthetic_hits.write_synthetic_npy``: 1
   Poisson onsets, no dead time), the ``composites`` timing (50/200/300 us), ``check_noise=False``
   (the noise estimate of a recording that is never quiet is the emission's, docs/hits.md).
 
-Timings, measured in this run on pages already in the OS page cache, ``--repeat`` times (default
-7) with the two sides alternating (np.diff, detect_hits, np.diff, ...), so that a change of the
-machine's load falls on both; the tables give the median and the range:
+Timings, measured in this run on pages already in the OS page cache (the file fsynced, after
+one untimed run of detect_hits on the whole recording), ``--repeat`` times (default 7) with the
+two sides alternating (np.diff, detect_hits, np.diff, ...), so that a change of the machine's
+load falls on both; the tables give the median and the range:
 
 * ``np.diff`` of the int16 memmap (the issue's yardstick: one read, one write per sample);
 * ``detect_hits`` (detection, every feature, the three pickers) on the same memmap;
@@ -32,7 +33,7 @@ machine's load falls on both; the tables give the median and the range:
 * peak RSS of ``detect_hits`` in a fresh process for the full length and a tenth of it, or
   three chunks of 2**22 samples if that is more (pages of a read-only memmap count towards RSS
   while resident; the scan releases each chunk's once its pickers are done, so up to two chunks
-  are resident).
+  are resident), and the growth of the hit table itself (``memory_usage(deep=True)``).
 
 The load average of the machine (``os.getloadavg``) is printed before and after: on a shared
 machine the ratio is only as good as the load it was measured under.
@@ -213,9 +214,10 @@ def _profile(x: np.ndarray, hits, kw: dict, repeat: int) -> dict:
     from aetools.hits import _kernel as K
     from aetools.hits import _pickers as P
     from aetools.hits import detect as D
+    from aetools.hits import scan as S
 
     st_ = D.HitSettings(**hits.attrs["settings"])
-    par, bounds = D._scan_params(x, FS, st_)
+    par, bounds = S.scan_params(x, FS, st_)
     out = np.empty((max(len(hits), 1) + 1, K.N_OUT))
     noise = np.random.default_rng(0).normal(0.0, 2.0, x.size).astype(np.int16)
 
@@ -225,9 +227,9 @@ def _profile(x: np.ndarray, hits, kw: dict, repeat: int) -> dict:
     rows = out[: len(hits)].copy()
     scan(x)
     rows[:] = out[: len(hits)]
-    pre = D._samples(st_.pretrigger, FS)
-    post = D._samples(st_.picker_post, FS)
-    er = D._samples(st_.er_window, FS)
+    pre = S.to_samples(st_.pretrigger, FS)
+    post = S.to_samples(st_.picker_post, FS)
+    er = S.to_samples(st_.er_window, FS)
 
     def pick():
         P.pick_rows(x, rows, pre, post, st_.zero, st_.scale, er, st_.hinkley_alpha)

@@ -14,6 +14,7 @@ from aetools.errors import InputError
 from aetools.hits import _kernel as K
 from aetools.hits import detect as D
 from aetools.hits import detect_hits
+from aetools.hits import scan as S
 from aetools.hits.noise import _read_windows, noise_from_quiet_windows
 from aetools.hits.synthetic_hits import write_synthetic_npy
 from aetools.io.chunks import unmapped_reader
@@ -60,11 +61,11 @@ def test_segments_give_the_serial_rows(dense, name, segments):
     """Every row (indices, features, picks) of a scan cut into segments equals the serial
     scan's, with chunks that cross the cuts (chunk 300 001 samples)."""
     st_ = _settings(dense, **CONFIGS[name])
-    serial = D._scan_all(dense, FS, st_, 2e-5, 300_001, False, segments=1)
-    par, bounds = D._scan_params(dense, FS, st_)
-    cuts = D.quiet_cuts(dense, par, bounds, segments)
+    serial = S.scan_hits(dense, FS, st_, 2e-5, 300_001, False, segments=1)
+    par, bounds = S.scan_params(dense, FS, st_)
+    cuts = S.quiet_cuts(dense, par, bounds, segments)
     assert len(cuts) - 1 >= max(2, segments // 2)  # gaps near most targets: segments are tested
-    parallel = D._scan_all(dense, FS, st_, 2e-5, 300_001, False, segments=segments)
+    parallel = S.scan_hits(dense, FS, st_, 2e-5, 300_001, False, segments=segments)
     assert len(serial) > 500
     np.testing.assert_array_equal(parallel, serial)
 
@@ -73,13 +74,13 @@ def test_cuts_follow_the_first_quiet_gap(dense):
     """A cut is the first index after a target with ``quiet_gap`` samples below the threshold
     before it (checked against numpy), and there is none where no gap exists."""
     st_ = _settings(dense, **CONFIGS["composites"])
-    par, (hi, lo) = D._scan_params(dense, FS, st_)
-    gap = D.quiet_gap(par)
+    par, (hi, lo) = S.scan_params(dense, FS, st_)
+    gap = S.quiet_gap(par)
     assert gap == 400 + 600 + 2  # HDT + HLT of the composites preset at 2 MHz, + 2
     x = np.asarray(dense)
     cross = (x >= hi) | (x <= lo)
     n = x.size
-    cuts = D.quiet_cuts(dense, par, (hi, lo), 8)
+    cuts = S.quiet_cuts(dense, par, (hi, lo), 8)
     for k, c in enumerate(cuts[1:-1], start=1):
         a = k * n // 8
         assert not cross[c - gap : c].any()
@@ -87,7 +88,7 @@ def test_cuts_follow_the_first_quiet_gap(dense):
         assert np.count_nonzero(run == 0) == 1  # the first quiet stretch ends at c
     loud = np.full(50_000, 1000, dtype=np.int16)
     loud[::2] = -1000
-    assert D.quiet_cuts(loud, par, (hi, lo), 8) == [0, loud.size]
+    assert S.quiet_cuts(loud, par, (hi, lo), 8) == [0, loud.size]
 
 
 def test_detect_hits_is_the_same_on_any_number_of_threads(sparse, monkeypatch):
@@ -96,14 +97,14 @@ def test_detect_hits_is_the_same_on_any_number_of_threads(sparse, monkeypatch):
     sig = Signal(sparse, dt=1 / FS, source={"time_unit": "s"})
     kw = dict(threshold_db=45.0, scale=LSB, preset="metals")
     a = detect_hits(sig, **kw)
-    original = D._scan_all
-    monkeypatch.setattr(D, "_scan_all", lambda *args, **k: original(*args, segments=1))
+    original = S.scan_hits
+    monkeypatch.setattr(D, "scan_hits", lambda *args, **k: original(*args, segments=1))
     b = detect_hits(sig, **kw)
     pd.testing.assert_frame_equal(a, b)
     assert len(a) > 300
     calls = []
-    monkeypatch.setattr(D, "quiet_cuts", lambda *args: calls.append(args) or [0, args[0].size])
-    monkeypatch.setattr(D, "_scan_all", original)
+    monkeypatch.setattr(S, "quiet_cuts", lambda *args: calls.append(args) or [0, args[0].size])
+    monkeypatch.setattr(D, "scan_hits", original)
     detect_hits(sig, floating=6.0, scale=LSB, preset="metals")
     assert calls == []
 
@@ -154,7 +155,7 @@ def test_noise_windows_and_the_scan_leave_no_page_mapped(sparse):
     assert a.rms == b.rms and a.source == b.source
     release(sparse, sparse)
     st_ = _settings(sparse, threshold_db=45.0, preset="metals")
-    D._scan_all(sparse, FS, st_, 2e-5, 2**22, False, segments=6)
+    S.scan_hits(sparse, FS, st_, 2e-5, 2**22, False, segments=6)
     # what the scan read is released; 64 pages (256 kB) for the pickers' last windows
     assert _resident_pages(sparse) <= 64
 
