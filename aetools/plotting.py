@@ -163,15 +163,16 @@ def log_ticks(lo: float, hi: float, max_ticks: int = 4) -> list[float]:
 
 
 def _readable_log_ticks(ax: Any) -> None:
-    """On a log axis spanning less than about a decade, put a few 1-2-5 ticks labelled as
-    plain numbers, instead of matplotlib's labels at every integer multiple (which overlap)."""
+    """On a log axis spanning less than two decades, put a few 1-2-5 ticks labelled as plain
+    numbers, instead of matplotlib's labels at every integer multiple (which overlap: the
+    D(dR) panel of a record of 7 events spanned 25 x, and its nine labels ran together)."""
     from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
 
     for axis, lim in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
         if axis.get_scale() != "log":
             continue
         lo, hi = sorted(lim)
-        if not (lo > 0 and np.isfinite(hi)) or hi / lo >= 20:
+        if not (lo > 0 and np.isfinite(hi)) or hi / lo >= 100:
             continue
         axis.set_major_locator(FixedLocator(log_ticks(lo, hi)))
         axis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:.3g}"))

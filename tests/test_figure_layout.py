@@ -223,3 +223,32 @@ def test_phase_diagram_panel_titles_stay_inside_the_figure(tmp_path, monkeypatch
             continue
         ext = t.get_window_extent(renderer)
         assert ext.x0 >= box.x0 and ext.x1 <= box.x1, (t.get_text(), ext)
+
+
+@pytest.mark.parametrize("span", [3.0, 25.0, 60.0, 99.0])
+def test_short_log_axes_have_tick_labels_that_do_not_overlap(span):
+    """A log axis spanning less than two decades gets a few labels that do not run together
+    (matplotlib labels every multiple there: a 25 x span of a 7-event record got nine)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from aetools.plotting import _readable_log_ticks
+
+    fig, ax = plt.subplots(figsize=(2.3, 3.0))
+    x = np.geomspace(2.1e-8, 2.1e-8 * span, 6)
+    ax.loglog(x, 1.0 / x, "o")
+    _readable_log_ticks(ax)
+    fig.canvas.draw()
+    boxes = [
+        t.get_window_extent()
+        for t in ax.get_xticklabels(which="both")
+        if t.get_visible()
+        and t.get_text()
+        and ax.get_xlim()[0] <= t.get_position()[0] <= ax.get_xlim()[1]
+    ]
+    plt.close(fig)
+    assert 2 <= len(boxes) <= 5
+    boxes.sort(key=lambda b: b.x0)
+    assert all(a.x1 < b.x0 for a, b in zip(boxes, boxes[1:], strict=False))
