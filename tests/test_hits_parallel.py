@@ -5,6 +5,7 @@ beside the noise estimate."""
 from __future__ import annotations
 
 import mmap
+import os
 
 import numpy as np
 import pandas as pd
@@ -135,7 +136,10 @@ def _resident_pages(x: np.ndarray) -> int:
     return int(np.count_nonzero(raw >> np.uint64(63)))
 
 
-@pytest.mark.skipif(not hasattr(mmap, "MADV_DONTNEED"), reason="POSIX memory maps")
+@pytest.mark.skipif(
+    not hasattr(mmap, "MADV_DONTNEED") or not os.path.exists("/proc/self/pagemap"),
+    reason="Linux memory maps (madvise, /proc/self/pagemap)",
+)
 def test_noise_windows_and_the_scan_leave_no_page_mapped(sparse):
     """The quiet windows come by pread: no page of the map becomes resident; their samples
     and the floor equal those of the array in memory. The parallel scan releases every page
