@@ -81,23 +81,24 @@ VDP_GRID = np.arange(0, 60.01, 0.5)
 
 
 @pytest.fixture(scope="module")
-def vdp_radau():
-    """scipy's Radau at rtol 1e-10 (analytic Jacobian) on the grid (slow: computed once)."""
+def vdp_reference():
+    """The reference on the grid: scipy's DOP853 at rtol 1e-11, an explicit method of another
+    family than the ones tested (0.8 s; it equals scipy's Radau at rtol 1e-10 with the analytic
+    Jacobian, the reference before, to 5.5e-10, which took 25 s of the suite)."""
     mu = VDP_MU
     return solve_ivp(
         lambda t, y: [y[1], mu * ((1 - y[0] ** 2) * y[1] - y[0])],
         (0, 60),
         [2.0, 0.0],
-        method="Radau",
-        rtol=1e-10,
-        atol=1e-10,
+        method="DOP853",
+        rtol=1e-11,
+        atol=1e-11,
         t_eval=VDP_GRID,
-        jac=lambda t, y: [[0, 1], [mu * (-2 * y[0] * y[1] - 1), mu * (1 - y[0] ** 2)]],
     )
 
 
 @pytest.mark.parametrize("method", sorted(METHODS))
-def test_stiff_van_der_pol_matches_radau(method, vdp_radau):
+def test_stiff_van_der_pol_matches_dop853(method, vdp_reference):
     ip = np.zeros(terms.N_IP, dtype=np.int64)
     prob = Problem(
         terms.KIND_VDP,
@@ -114,7 +115,7 @@ def test_stiff_van_der_pol_matches_radau(method, vdp_radau):
         prob, grid_t0=0.0, dt=0.5, k_start=0, k_stop=VDP_GRID.size, site_cols=np.array([0, 1])
     )
     assert sol.status == OK
-    np.testing.assert_allclose(sol.site[:, 0], vdp_radau.y[0], atol=1e-4)
+    np.testing.assert_allclose(sol.site[:, 0], vdp_reference.y[0], atol=1e-4)
 
 
 def _classical(tab, weights):
