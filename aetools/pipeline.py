@@ -200,18 +200,17 @@ def _waveform_path(
 
     # a .tradb's hits at the acquisition's threshold and timing, as `aetools hits` finds them
     acq, acq_notes = acquisition_options(signal)
-    if threshold is not None or threshold_db is not None:
-        acq = {k: v for k, v in acq.items() if k not in ("threshold", "threshold_db", "floating")}
+    levels = {"threshold": threshold, "threshold_db": threshold_db}
+    if acq_notes and (threshold is not None or threshold_db is not None):
+        acq.pop("threshold", None)
         acq_notes.append("threshold as given")
     hits = detect_hits(
         signal,
-        threshold=threshold if threshold is not None else acq.pop("threshold", None),
-        threshold_db=threshold_db,
+        **{**levels, **acq},
         preamp_gain_db=preamp_gain_db,
         scale=scale,
         check_kind=False,  # the path was chosen by (or forced past) the same test
         progress=progress,
-        **acq,
     )
     if acq_notes:
         hits.attrs["acquisition"] = acq_notes

@@ -351,3 +351,16 @@ def test_kind_statistics_equal_numpy_s(x):
     assert k.negative_fraction == np.count_nonzero(v < 0) / np.count_nonzero(v)
     assert k.mean_over_rms == pytest.approx(abs(v.mean()) / rms, rel=1e-12)
     assert k.crossing_rate == np.count_nonzero(sg[1:] != sg[:-1]) / (sg.size - 1)
+
+
+def test_a_given_threshold_on_a_wav_has_no_acquisition_line():
+    """Only a .tradb has acquisition settings: a threshold given for a WAV is just the
+    threshold (the first version of the .tradb path said "threshold as given" under every
+    waveform's hits)."""
+    from aetools.report import header_lines
+
+    sample = Path(__file__).resolve().parents[1] / "data" / "samples" / "synthetic_ae.wav"
+    r = aetools.analyze(sample, threshold_db=45.0, fits=False, lyapunov=False, classify=False)
+    assert r.hits.attrs["settings"]["threshold_db"] == pytest.approx(45.0)
+    assert "acquisition" not in r.hits.attrs
+    assert "threshold as given" not in "\n".join(header_lines(r))
